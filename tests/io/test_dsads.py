@@ -118,15 +118,22 @@ def test_truncated_files(tmp_path):
         read_dsads_segment(tmp_path / "nope.txt")
 
 
-def test_nan_stays_nan_and_inf_is_refused(tmp_path):
+def test_nan_and_inf_are_refused(tmp_path):
+    # DSADS has no missing samples: NaN is damage (the policy of inertia.io._checks), refused with line and column
     m = _matrix()
     m[5, 0] = np.nan
-    s = read_dsads_segment(_write(tmp_path / "s01.txt", m))
-    assert np.isnan(s["torso.acc"][5, 0]) and not s.valid("torso.acc")[5]
+    with pytest.raises(FileFormatError, match="sample 5, component 0 is NaN") as ei:
+        read_dsads_segment(_write(tmp_path / "s01.txt", m))
+    assert ei.value.line == 6 and ei.value.field == "torso.acc"
     m[5, 0] = np.inf
     with pytest.raises(FileFormatError, match="finite") as ei:
         read_dsads_segment(_write(tmp_path / "s02.txt", m))
     assert ei.value.line == 6 and ei.value.field == "torso.acc[x]"
+    m[5, 0] = 0.0
+    m[7, 4] = 3e9  # right column block 1 (gyr y) far beyond any gyroscope
+    with pytest.raises(FileFormatError, match=r"sample 7, component 1 is 3e\+09 rad/s, beyond") as ei:
+        read_dsads_segment(_write(tmp_path / "s03.txt", m))
+    assert ei.value.line == 8 and ei.value.field == "torso.gyr"
 
 
 @FUZZ_SETTINGS

@@ -198,3 +198,30 @@ def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal") -> No
             f"{name}: median norm {med:.4g} {si} is outside the plausible range [{lo}, {hi}] for a body-worn "
             f"sensor in {unit!r}; {hint}"
         )
+
+
+# Largest magnitude a sample of each SI unit can physically have in a human-motion recording, generous by orders of
+# magnitude: only damaged data (a flipped exponent byte gives 1e34) goes past them. Readers refuse such samples.
+_PHYSICAL_MAX_ABS: dict[str, float] = {
+    "m/s^2": 1e5,  # 10,000 g; body-worn accelerometers saturate at 16-400 g
+    "rad/s": 1e4,  # MEMS gyroscopes saturate at 35-70 rad/s (2000-4000 deg/s)
+    "uT": 1e8,  # 100 T; the strongest continuous laboratory fields are 45 T, the Earth's about 50 uT
+    "Pa": 1e9,  # 10 kbar
+    "m": 1e8,  # more than the Earth's circumference (covers map coordinates in metres)
+    "m/s": 3e8,  # the speed of light
+    "rad": 1e6,  # about 160,000 turns of an unwrapped angle
+    "dBm": 300.0,  # received power; 100 dBm is already 10 MW
+    "degC": 1e4,
+}
+
+
+def physical_limit(unit: str) -> float | None:
+    """The largest ``|value|`` (in ``unit``) a sample can physically have, or None when ``unit`` has no bound.
+
+    >>> physical_limit("mm")
+    100000000000.0
+    """
+    u = normalize_unit(unit)
+    si, factor = _FACTORS[u]
+    top = _PHYSICAL_MAX_ABS.get(si)
+    return None if top is None else top / factor

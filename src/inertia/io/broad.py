@@ -35,6 +35,7 @@ import numpy as np
 
 from inertia.core.errors import FileFormatError, InertiaWarning
 from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_samples, note_missing
 from inertia.io._mat import MatFile, is_mat5
 
 __all__ = ["BROAD_RATE_HZ", "can_read", "read_broad_trial"]
@@ -68,8 +69,10 @@ def _trial_info(path: Path, name: str) -> dict[str, Any]:
 def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
     """Read one BROAD trial ``.mat`` file into a :class:`SensorStream` at 285.714 Hz (see the module docstring).
 
-    Raises :class:`FileFormatError` for a missing or misshapen variable, a non-numeric field or a non-positive
-    sampling rate. NaN in the optical reference stays NaN; rows of ``opt_quat`` that are not unit norm (beyond
+    Raises :class:`FileFormatError` for a missing or misshapen variable, a non-numeric field, a non-positive
+    sampling rate, and (naming the field and the sample) inf anywhere, NaN in an IMU field or a value beyond what
+    its unit can physically be (:mod:`inertia.io._checks`). NaN in the optical reference (untracked) stays NaN,
+    counted in an :class:`InertiaWarning` and ``metadata["quirks"]``; rows of ``opt_quat`` that are not unit norm (beyond
     1e-3) are set to NaN with an :class:`InertiaWarning` and counted in ``metadata["quirks"]``.
     """
     path = Path(path)
@@ -89,6 +92,11 @@ def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
         raise FileFormatError(path, "expected only 0/1 values", field="movement")
 
     quirks: list[str] = []
+    # NaN marks an untracked sample of the optical reference only; the IMU fields have none
+    nan_counts = {name: check_samples(path, name, values, unit, missing=name.startswith("opt_"))
+                  for name, values, unit in (("imu_gyr", gyr, "rad/s"), ("imu_acc", acc, "m/s^2"),
+                                             ("imu_mag", mag, "uT"), ("opt_quat", quat, "1"), ("opt_pos", pos, "m"))}
+    note_missing(path, nan_counts, quirks)
     with np.errstate(over="ignore", invalid="ignore"):  # absurd values (a corrupt file) overflow to inf
         norm = np.linalg.norm(quat, axis=1)
     bad = np.all(np.isfinite(quat), axis=1) & ~(np.abs(norm - 1.0) <= 1e-3)  # NaN rows stay as they are

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from inertia.core import units
 from inertia.core.errors import FileFormatError, InertiaWarning, UnitError, ValidationError
 from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_samples, note_missing
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["MarkerSet", "can_read", "check_c3d_structure", "read_c3d"]
@@ -53,6 +54,9 @@ _FLOAT_PARAMS = frozenset({"POINT:SCALE", "POINT:RATE", "ANALOG:GEN_SCALE", "ANA
                            "ROTATION:RATE"})
 _INT_PARAMS = frozenset({"POINT:USED", "POINT:DATA_START", "POINT:FRAMES", "ANALOG:USED", "FORCE_PLATFORM:USED",
                          "ROTATION:USED", "ROTATION:DATA_START", "ROTATION:RATIO"})
+# integer parameters of equipment this reader does not use that ezc3d reads as well when stored as floats (ezc3d's
+# own writer stores FORCE_PLATFORM:USED so): tolerated with a quirk note
+_FLOAT_TOLERATED = frozenset({"FORCE_PLATFORM:USED"})
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,6 +257,9 @@ def check_c3d_structure(data: bytes) -> tuple[str | None, str | None, dict[str, 
             return f"{key} holds no value (dimensions {dims})", key, facts
         if key in _FLOAT_PARAMS and ptype != 4:
             return f"{key} must be a float parameter (type 4), found type {ptype}", key, facts
+        if key in _FLOAT_TOLERATED and ptype == 4 and len(_raw) == 4 * math.prod(dims):
+            facts.setdefault("quirks", []).append(f"{key} stored as a float (type 4), not an integer; not used")
+            continue
         if key in _INT_PARAMS and ptype not in (1, 2):
             return f"{key} must be an integer parameter (type 1 or 2), found type {ptype}", key, facts
 
@@ -337,7 +344,9 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
     """Read the marker trajectories of a C3D file (see the module docstring).
 
     Positions are converted to m from ``POINT:UNITS`` (``mm``, ``cm``, ``m``); a file without ``POINT:UNITS`` is
-    read as ``mm`` (the C3D default) with an :class:`InertiaWarning`. Residuals < 0 mark a missing sample: NaN.
+    read as ``mm`` (the C3D default) with an :class:`InertiaWarning`. Residuals < 0 mark a missing sample: NaN
+    (counted per marker in an :class:`InertiaWarning` and ``metadata["quirks"]``). A position that is inf or beyond
+    1e8 m (damaged data) is a :class:`FileFormatError` naming the marker and the frame (0-based ``sample``).
     """
     path = Path(path)
     raw = read_bytes(path)
@@ -388,6 +397,7 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
         raise FileFormatError(path, f"POINT:UNITS {unit_str!r} is not a length unit ({exc})",
                               field="POINT:UNITS") from None
     xyz = units.convert(xyz, u, "m")
+    quirks.extend(facts.get("quirks", []))
 
     labels_raw: list[str] = []
     for key in ("LABELS", "LABELS2", "LABELS3", "LABELS4"):
@@ -399,6 +409,10 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
         quirks.append(f"{missing} marker(s) without a label named marker<k>")
         labels_raw.extend(f"marker{k}" for k in range(len(labels_raw), n_markers))
     labels = tuple(labels_raw[:n_markers])
+    # NaN is a missing marker sample (the format's residual < 0): kept and counted; inf or |x| > 1e8 m is damage
+    counts = {f"POINT:{lb or k}": check_samples(path, f"POINT:{lb or k}", xyz[:, k], "m", missing=True)
+              for k, lb in enumerate(labels)}
+    note_missing(path, counts, quirks)
 
     first = int(c["header"]["points"].get("first_frame", 0))
     time = (first + np.arange(n_frames)) / rate

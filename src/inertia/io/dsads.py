@@ -17,6 +17,7 @@ import numpy as np
 
 from inertia.core.errors import FileFormatError
 from inertia.core.stream import Channel, Interval, SensorStream
+from inertia.io._checks import check_channels
 from inertia.io._sniff import resolve_path
 from inertia.io._text import parse_numeric, read_text, sniff_text
 
@@ -105,8 +106,8 @@ def read_dsads_segment(
     of one 5-minute recording), and an interval of track ``"activity"`` covers the whole segment. Time starts at
     ``t0`` (s). ``expected_rows`` (default 125) refuses a shorter/longer file as truncated; None accepts any.
 
-    Raises :class:`FileFormatError` naming file, line and field for a wrong column count, a non-numeric field or
-    a wrong number of rows.
+    Raises :class:`FileFormatError` naming file, line and field for a wrong column count, a non-numeric field, NaN,
+    a value beyond what its unit can physically be, or a wrong number of rows.
     """
     p = path if isinstance(path, Path) else Path(path)
     text = read_text(p)
@@ -124,6 +125,7 @@ def read_dsads_segment(
     blocks.setflags(write=False)
     channels = {name: Channel(blocks[i], unit, frame="sensor", kind=kind)
                 for i, (name, unit, kind) in enumerate(_CHANNEL_SPECS)}
+    check_channels(p, channels, first_line=1)  # the data set has no missing samples: NaN is refused
     meta: dict[str, object] = {"source": str(p), "format": "dsads", "dataset": "dsads", "quirks": []}
     facts = _path_facts(resolve_path(p)) or _path_facts(p)
     intervals: list[Interval] = []

@@ -25,6 +25,7 @@ import numpy as np
 from inertia.core import units
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
+from inertia.io._checks import check_samples
 from inertia.io._text import parse_numeric, read_text, require_integral, sniff_text
 
 __all__ = [
@@ -175,9 +176,10 @@ def _parse_hapt_labels(p: Path, text: str) -> list[HaptLabel]:
     return [HaptLabel(*row) for row in ints.tolist()]  # tolist: Python ints, as int(v) gave
 
 
-def _read_raw(path: Path) -> np.ndarray:
-    names = ("x", "y", "z")
-    return parse_numeric(path, read_text(path), delimiter=None, n_columns=3, names=names)
+def _read_raw(path: Path, unit: str) -> np.ndarray:
+    data = parse_numeric(path, read_text(path), delimiter=None, n_columns=3, names=("x", "y", "z"))
+    check_samples(path, "xyz", data, unit, first_line=1)  # no missing samples in the logs: NaN is refused
+    return data
 
 
 def _sibling(path: Path, kind: str) -> Path:
@@ -223,7 +225,7 @@ def read_hapt_recording(
     if m is not None and m.group(1).lower() == "gyro" and gyro_path is None:
         p, gyro_path = _sibling(p, "acc"), p
     quirks: list[str] = []
-    acc = _read_raw(p)
+    acc = _read_raw(p, "g")
     meta: dict[str, object] = {"source": str(p), "format": "hapt", "dataset": "hapt", "quirks": quirks,
                                "label_convention": "1-based sample numbers, end inclusive (assumed)"}
     experiment = user = None
@@ -233,7 +235,7 @@ def read_hapt_recording(
     g_path = Path(gyro_path) if gyro_path is not None else (_sibling(p, "gyro") if m is not None else None)
     gyr = None
     if g_path is not None and (gyro_path is not None or g_path.is_file()):
-        gyr = _read_raw(g_path)
+        gyr = _read_raw(g_path, "rad/s")
         meta["gyro_source"] = str(g_path)
     else:
         msg = f"{p.name}: no gyroscope file beside it; the stream has phone.acc only"

@@ -30,6 +30,7 @@ import numpy as np
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
 from inertia.core.recording import Recording
 from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_samples
 from inertia.io._text import header_fields, parse_numeric, read_text, require_integral, sniff_text, split_header
 
 __all__ = ["NOMINAL_RATE", "can_read", "read_movella_dot_csv", "read_movella_dot_recording"]
@@ -109,7 +110,7 @@ def read_movella_dot_csv(
     is irregular (``rate=None``) with the file's time stamps.
 
     Raises :class:`FileFormatError` (file, line, field) for a missing header, wrong column counts, non-numeric
-    values, a repeated or decreasing ``SampleTimeFine``/``PacketCounter``.
+    values, NaN, a value beyond what its unit can physically be, a repeated or decreasing ``SampleTimeFine``/``PacketCounter``.
     """
     p = Path(path)
     text = read_text(p)
@@ -140,6 +141,11 @@ def read_movella_dot_csv(
             r = int(out[0])
             raise FileFormatError(p, f"expected an unsigned counter below {top}, found {vals[r]}", line=first + r,
                                   field=names[j])
+
+    for j, nm in enumerate(names):  # the export has no missing samples: NaN, inf and impossible values are refused
+        group = _GROUPS.get(nm.rsplit("_", 1)[0])
+        if group is not None:
+            check_samples(p, nm, data[:, j], group[1], first_line=first)
 
     quirks: list[str] = []
     seg = _segment_name(segment if segment is not None else p.stem)

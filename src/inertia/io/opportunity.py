@@ -44,6 +44,7 @@ import numpy as np
 from inertia.core import units
 from inertia.core.errors import DatasetError, FileFormatError, InertiaWarning, UnitError, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
+from inertia.io._checks import check_channels
 from inertia.io._text import check_increasing, parse_numeric, read_text, require_integral, sniff_text
 
 __all__ = [
@@ -364,7 +365,8 @@ def read_opportunity_dat(
     ``S<k>-<run>.dat``, the nominal rate, per-channel counts of NaN samples and the column quirks.
 
     Raises :class:`FileFormatError` (file, 1-based line, field) for a wrong number of columns, a non-numeric
-    token, a NaN/non-increasing MILLISEC, or a NaN/non-integer label code.
+    token, a NaN/non-increasing MILLISEC, a NaN/non-integer label code, or a value beyond what its unit can
+    physically be. NaN sensor samples (lost) stay NaN, counted in an :class:`InertiaWarning` and the quirks.
     """
     p = Path(path)
     if column_names is None:
@@ -404,6 +406,9 @@ def read_opportunity_dat(
             vals, comps = vals[:, 0], ()
         channels[ch] = Channel(vals, first.unit, frame=first.frame, components=comps, kind=first.kind)
         nan_counts[ch] = int(np.isnan(vals).any(axis=-1).sum()) if vals.ndim == 2 else int(np.isnan(vals).sum())
+    quirks = list(cols.quirks)
+    # NaN is a lost wireless sample (the data set's convention): kept, counted in a warning and the quirks
+    check_channels(p, channels, missing=True, first_line=1, quirks=quirks)
     intervals: list[Interval] = []
     label_cols = [c for c in cols if c.role == "label"]
     if label_cols:
@@ -418,7 +423,7 @@ def read_opportunity_dat(
                                           {"code": code}))
     meta: dict[str, Any] = {"source": str(p), "format": "opportunity_dat", "dataset": "opportunity",
                             "nominal_rate_hz": NOMINAL_RATE, "column_names": cols.source,
-                            "nan_samples": nan_counts, "quirks": list(cols.quirks)}
+                            "nan_samples": nan_counts, "quirks": quirks}
     m = re.match(r"^S(\d+)-(ADL\d+|Drill)\.dat$", p.name, re.IGNORECASE)
     if m:
         meta["subject"] = int(m.group(1))

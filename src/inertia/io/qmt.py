@@ -27,6 +27,7 @@ import numpy as np
 
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_channels
 from inertia.io._mat import MatFile, mat_variables
 
 __all__ = ["RATE_HZ", "SEGMENTS", "can_read", "read_qmt_fullbody"]
@@ -58,7 +59,8 @@ def read_qmt_fullbody(path: str | PathLike[str]) -> SensorStream:
     """Read qmt's full-body example into one 100 Hz stream (see the module docstring for units and frames).
 
     Raises :class:`FileFormatError` naming the variable/field (``"hip.acc"``) when a segment or field is missing,
-    has the wrong shape, or when ``t`` is not regular at 100 Hz.
+    has the wrong shape, or holds inf, NaN or a value beyond what its unit can physically be (naming the sample),
+    or when ``t`` is not regular at 100 Hz.
     """
     path = Path(path)
     mat = MatFile.load(path)
@@ -77,6 +79,7 @@ def read_qmt_fullbody(path: str | PathLike[str]) -> SensorStream:
             bad = int(np.flatnonzero(dt <= 0)[0])
             raise FileFormatError(path, f"time must increase strictly; sample {bad + 2} is {t[bad + 1]!r} s after "
                                         f"{t[bad]!r} s", field="t")
+    check_channels(path, chans)  # no missing samples in this format: NaN and inf are refused
     extra = sorted(set(mat.variables) - set(SEGMENTS) - {"t"})
     meta = {"source": str(path), "format": "qmt-fullbody-mat", "dataset": "qmt-fullbody",
             "segments": list(SEGMENTS), "mat_header": mat.header}

@@ -36,7 +36,8 @@ Quirks of the published files, each handled, warned about (:class:`InertiaWarnin
   ``metadata["duplicate_time_rows"]`` lists the dropped 1-based line numbers and ``"duplicate_time_identical"``
   how many of them were identical copies. ``on_duplicate="raise"`` refuses such files instead.
 
-Time stamps that go back are an error (:class:`FileFormatError`), as are wrong column counts, non-numeric fields
+Time stamps that go back are an error (:class:`FileFormatError`), as are wrong column counts, non-numeric fields,
+inf, NaN outside the Vicon quaternion, values beyond what their unit can physically be (:mod:`inertia.io._checks`)
 and a missing or unexpected header; each error names the file, the 1-based line and the field.
 """
 
@@ -53,6 +54,7 @@ from numpy.typing import NDArray
 
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
 from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_samples
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["COLUMNS", "QUAT_NORM_TOL", "TSTICK_RATE_HZ", "can_read", "parse_repoimu_name", "read_repoimu"]
@@ -218,6 +220,10 @@ def read_repoimu(
     data, comma_lines = _parse_rows(path, lines[2:])
     if data.shape[0] == 0:
         raise FileFormatError(path, "no data rows after the 2 header lines", line=3)
+    # the Vicon quaternion's invalid rows (NaN among them) become NaN below; the IMU columns have no missing samples
+    for j, unit in ((1, "1"), (2, "1"), (3, "1"), (4, "1"), (5, "m/s^2"), (6, "m/s^2"), (7, "m/s^2"),
+                    (8, "rad/s"), (9, "rad/s"), (10, "rad/s"), (11, "a.u."), (12, "a.u."), (13, "a.u.")):
+        check_samples(path, COLUMNS[j], data[:, j], unit, missing=j < 5, first_line=3)
 
     quirks: list[str] = []
     meta: dict[str, Any] = {"source": str(path), "format": "repoimu-csv", "dataset": "repoimu"}

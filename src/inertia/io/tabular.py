@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from inertia.core import units
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import KINDS, Channel, SensorStream
+from inertia.io._checks import check_channels
 from inertia.io._text import check_increasing, header_fields, parse_numeric, read_text, sniff_text, split_header
 
 __all__ = ["ChannelSpec", "ColumnMapping", "can_read", "read_imu_table"]
@@ -256,7 +257,9 @@ def read_imu_table(path: str | PathLike[str], mapping: ColumnMapping) -> SensorS
     ``t0 + i / rate``. ``metadata`` holds source, format, the mapping and the mapping's own metadata.
 
     Raises :class:`FileFormatError` naming file, line and column for a missing mapped column, a wrong field
-    count, a non-numeric or infinite value, a NaN/duplicate/decreasing time stamp; :class:`ValidationError` when
+    count, a non-numeric or infinite value, a value beyond what its unit can physically be, a
+    NaN/duplicate/decreasing time stamp; NaN samples (missing) are kept and counted in an :class:`InertiaWarning`
+    and ``metadata["quirks"]``; :class:`ValidationError` when
     the time stamps are not regular at a declared ``rate``.
     """
     if not isinstance(mapping, ColumnMapping):
@@ -302,6 +305,10 @@ def read_imu_table(path: str | PathLike[str], mapping: ColumnMapping) -> SensorS
                 raise FileFormatError(p, "expected 0/1 mask values", field=spec.columns[0])
         ch = Channel(vals, spec.unit, frame=spec.frame, components=spec.components, kind=spec.kind)
         channels[name] = ch.to_si() if mapping.to_si else ch
+    quirks: list[str] = []
+    # a generic table marks a missing sample with NaN (or an empty field): kept and counted
+    check_channels(p, channels, missing=True, first_line=None if is_parquet else first_line, quirks=quirks)
     meta = {"source": str(p), "format": "parquet_table" if is_parquet else "text_table", "rows": n,
             "mapping": mapping.to_dict(), **dict(mapping.metadata)}
+    meta["quirks"] = [*meta.get("quirks", []), *quirks]
     return SensorStream(time, channels, rate=rate, metadata=meta)

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core.errors import FileFormatError
+from inertia.io._checks import check_samples
 from inertia.io._text import header_fields, parse_numeric, read_text, require_integral, sniff_text, split_header
 
 __all__ = ["NOT_HEARD", "FingerprintTable", "can_read", "read_ujiindoorloc"]
@@ -135,12 +136,15 @@ def read_ujiindoorloc(path: str | PathLike[str]) -> FingerprintTable:
         raise FileFormatError(p, f"RSSI {rssi[r, c]} is neither <= 0 dBm nor {NOT_HEARD} (not heard)",
                               line=2 + r, field=names[c])
     rssi = np.where(rssi == NOT_HEARD, np.nan, rssi)
+    check_samples(p, "RSSI", rssi, "dBm", missing=True, first_line=2)  # NaN: not heard
     rest = data[:, n_waps:]
     lon, lat = rest[:, 0], rest[:, 1]
     if not (np.isfinite(lon).all() and np.isfinite(lat).all()):
         r = int(np.flatnonzero(~(np.isfinite(lon) & np.isfinite(lat)))[0])
         raise FileFormatError(p, "expected a finite position (m)", line=2 + r,
                               field="LONGITUDE" if not np.isfinite(lon[r]) else "LATITUDE")
+    for nm, v in (("LONGITUDE", lon), ("LATITUDE", lat)):
+        check_samples(p, nm, v, "m", first_line=2)
     require_integral(p, rest[:, 2:], first_line=2, names=names, columns=range(n_waps + 2, len(names)))
     ints = rest[:, 2:].astype(np.int64)
     no_wap = int((~np.isfinite(rssi)).all(axis=1).sum())

@@ -58,6 +58,7 @@ from inertia.core import units
 from inertia.core.errors import FileFormatError, InertiaWarning, UnitError, ValidationError
 from inertia.core.recording import Recording
 from inertia.core.stream import Channel, Interval, SensorStream
+from inertia.io._checks import check_channels
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["can_read", "check_xdf_structure", "read_xdf"]
@@ -199,7 +200,7 @@ def _stream_header(root: ET.Element, sid: int) -> dict[str, Any]:
                    f"stream {sid} nominal_srate") from None
     if not (np.isfinite(srate) and srate >= 0):
         raise _Bad(f"stream {sid}: nominal_srate {srate} must be >= 0", f"stream {sid} nominal_srate")
-    if text("name") is None:
+    if text("name") is None:  # pyxdf cannot read such a stream either
         raise _Bad(f"stream {sid}: the StreamHeader has no name", f"stream {sid} name")
     return {"format": fmt, "channels": nch, "srate": srate}
 
@@ -335,6 +336,8 @@ def _numeric_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any
                               comps, kind)
         units_in_file[name] = file_units
     meta["units_in_file"] = units_in_file
+    # NaN is how LSL outlets send a missing value: kept and counted; inf or an impossible value is damage
+    check_channels(path, chans, missing=True, quirks=meta.setdefault("quirks", []), stacklevel=5)
     ts, keep = _increasing(path, key, ts, meta)
     chans = {nm: ch.replace(data=ch.data[keep]) for nm, ch in chans.items()} if keep is not None else chans
     return SensorStream(ts, chans, rate=_rate(ts, meta), metadata=meta)
@@ -398,6 +401,22 @@ def _marker_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any]
     meta["markers"] = len(texts)
     chans = {f"{key}.marker": Channel(codes, "1", "none", kind="label")}
     return SensorStream(times, chans, rate=None, intervals=intervals, metadata=meta)
+
+
+def _note_unusual(path: Path, key: str, name: str, s: dict[str, Any], meta: dict[str, Any]) -> None:
+    """Warn about and note what a valid file may hold but a user should know: a stream without a name (named
+    ``stream<id>``) or without samples (kept, empty). A stream without a nominal rate is XDF's irregular stream
+    (marker streams are); it is only described (``metadata["rate_note"]``)."""
+    notes = []
+    if not name.strip():
+        notes.append(f"stream {meta['stream_id']} has no name; called {key!r}")
+    if len(s.get("time_stamps", [])) == 0:
+        notes.append(f"stream {key!r} holds no samples; kept as an empty stream")
+    if not meta["nominal_srate"]:
+        meta["rate_note"] = "no nominal rate (an irregular stream in XDF's terms): rate=None"
+    for note in notes:
+        meta.setdefault("quirks", []).append(note)
+        warnings.warn(f"{path.name}: {note}", InertiaWarning, stacklevel=4)
 
 
 class _Collect(logging.Handler):
@@ -483,6 +502,7 @@ def read_xdf(
                       else "the stream's own LSL clock (clock offsets not applied)"),
             "dejittered": bool(dejitter_timestamps),
         }
+        _note_unusual(path, key, name, s, meta)
         reader: Callable[[Path, str, dict[str, Any], dict[str, Any]], SensorStream]
         reader = _marker_stream if fmt == "string" else _numeric_stream
         try:
