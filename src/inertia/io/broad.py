@@ -72,8 +72,8 @@ def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
     Raises :class:`FileFormatError` for a missing or misshapen variable, a non-numeric field, a non-positive
     sampling rate, and (naming the field and the sample) inf anywhere, NaN in an IMU field or a value beyond what
     its unit can physically be (:mod:`inertia.io._checks`). NaN in the optical reference (untracked) stays NaN,
-    counted in an :class:`InertiaWarning` and ``metadata["quirks"]``; rows of ``opt_quat`` that are not unit norm (beyond
-    1e-3) are set to NaN with an :class:`InertiaWarning` and counted in ``metadata["quirks"]``.
+    counted in an :class:`InertiaWarning` and ``metadata["quirks"]``; rows of ``opt_quat`` that are not unit norm
+    (beyond 1e-3) are set to NaN with an :class:`InertiaWarning` and counted in ``metadata["quirks"]``.
     """
     path = Path(path)
     mat = MatFile.load(path, squeeze_me=False)  # keep MATLAB's 2-D shapes: (n, 3), (n, 1), (1, 1)

@@ -110,7 +110,8 @@ def read_movella_dot_csv(
     is irregular (``rate=None``) with the file's time stamps.
 
     Raises :class:`FileFormatError` (file, line, field) for a missing header, wrong column counts, non-numeric
-    values, NaN, a value beyond what its unit can physically be, a repeated or decreasing ``SampleTimeFine``/``PacketCounter``.
+    values, NaN, a value beyond what its unit can physically be, a repeated or decreasing
+    ``SampleTimeFine``/``PacketCounter``.
     """
     p = Path(path)
     text = read_text(p)
