@@ -27,6 +27,7 @@ from inertia.core import units
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import KINDS, Channel, SensorStream
 from inertia.io._checks import check_channels
+from inertia.io._sniff import require_regular_file
 from inertia.io._text import check_increasing, header_fields, parse_numeric, read_text, sniff_text, split_header
 
 __all__ = ["ChannelSpec", "ColumnMapping", "can_read", "read_imu_table"]
@@ -215,8 +216,7 @@ def _read_parquet_table(p: Path, mapping: ColumnMapping) -> tuple[dict[str, NDAr
         import pyarrow.parquet as pq
     except ImportError:  # pragma: no cover - depends on the environment
         raise ValidationError("Parquet needs pyarrow: pip install 'inertia[parquet]'") from None
-    if not p.is_file():
-        raise FileFormatError(p, "no such file")
+    require_regular_file(p)  # pyarrow would block on a FIFO
     try:
         pf = pq.ParquetFile(p)
         names = pf.schema_arrow.names
