@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from inertia.core import rotations
+from inertia.core.atomic import atomic_path, write_text
 from inertia.core.stream import Channel, Interval, SensorStream
 
 
@@ -73,7 +74,7 @@ def run_demo(out: str | Path) -> dict[str, Path]:
         report[name] = {"median_deg": float(np.degrees(np.median(err))),
                         "p95_deg": float(np.degrees(np.percentile(err, 95)))}
     outputs["orientation_report"] = out / "orientation_vqf_virtual_ankle.json"
-    outputs["orientation_report"].write_text(json.dumps(report, indent=2))
+    write_text(outputs["orientation_report"], json.dumps(report, indent=2))
 
     # leg-agility flavour (thesis ch. 4.3.1): thigh inclination θ of the generated thigh swing, truth vs VQF
     outputs["thigh_theta_figure"] = _thigh_theta_figure(stream, out / "thigh_theta.png")
@@ -100,5 +101,6 @@ def _thigh_theta_figure(stream: SensorStream, path: Path) -> Path:
     ax.set_title(f"generated thigh swing: RMS error {np.sqrt(np.mean((theta_est - theta_true) ** 2)):.2f} deg")
     ax.legend(loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
     return path

@@ -6,9 +6,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.markup import escape
 
-from inertia.cli.main import console
+from inertia.cli.main import STREAM_SUFFIXES, check_output, say
+from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
                   no_args_is_help=True)
@@ -25,13 +25,29 @@ def show(
     """Draw one frame of FILE as a stick figure (metres, Z up)."""
     from inertia.body.motion import Motion
     from inertia.body.plot import plot_pose
+    from inertia.core.atomic import atomic_path
 
+    fmt = _figure_format(out)
     m = Motion.from_bvh(file)
     if not 0 <= frame < m.n_frames:
         raise typer.BadParameter(f"--frame must be in 0..{m.n_frames - 1}", param_hint="--frame")
     fig = plot_pose(m.skeleton, m.positions[frame], title=f"{file.name}, frame {frame}")
-    fig.savefig(out, dpi=100)
-    console.print(f"wrote {out}")
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=100, format=fmt)
+    say(f"wrote {out}")
+
+
+def _figure_format(out: Path) -> str:
+    """The matplotlib format of the figure file ``out`` (from its suffix; PNG without one), checked before work."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    check_output(out)
+    fmt = out.suffix.lstrip(".").lower() or "png"
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in supported:
+        raise ValidationError(f"--out {str(out)!r}: cannot draw a .{fmt} figure; use one of "
+                              f"{', '.join('.' + k for k in sorted(supported))}")
+    return fmt
 
 
 @app.command()
@@ -45,9 +61,10 @@ def animate(
     from inertia.body.motion import Motion
     from inertia.body.plot import animate as animate_motion
 
+    check_output(out)  # the suffix (.gif, .mp4) is checked by animate before it draws
     m = Motion.from_bvh(file)
     path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride)
-    console.print(f"wrote {path} ({m.n_frames} frames at {m.rate:g} Hz, every {stride})")
+    say(f"wrote {path} ({m.n_frames} frames at {m.rate:g} Hz, every {stride})")
 
 
 @app.command()
@@ -58,9 +75,10 @@ def export(
     """Read FILE into the body model and write it back as BVH (a round trip through inertia)."""
     from inertia.body.motion import Motion
 
+    check_output(out)
     m = Motion.from_bvh(file)
     m.to_bvh(out)
-    console.print(f"wrote {out} ({m.n_frames} frames)")
+    say(f"wrote {out} ({m.n_frames} frames)")
 
 
 @app.command()
@@ -78,7 +96,8 @@ def synth(
     from inertia.sensors.placement import thesis_sites
     from inertia.sensors.synthesize import virtual_imu
 
+    check_output(out, suffixes=STREAM_SUFFIXES)
     m = Motion.from_bvh(file)
     s = virtual_imu(m, thesis_sites(m), rate, noise=noise, seed=seed)
     s.save(out)
-    console.print(escape(f"wrote {out}: {s!r}"))
+    say(f"wrote {out}: {s!r}")

@@ -49,7 +49,7 @@ def list_cmd(home: HomeOpt = None,
     if json_out:
         console.print_json(json.dumps({"home": str(root), "datasets": rows}))
         return
-    table = Table(title=f"data home {root}")
+    table = Table(title=escape(f"data home {root}"))
     for col in ("dataset", "here", "from"):
         table.add_column(col, no_wrap=True)
     for col in ("rate", "license", "what"):
@@ -124,13 +124,13 @@ def fetch(
     if json_out:
         console.print_json(result.to_json())
         return
-    console.print(f"[bold green]{name}[/] laid out at {escape(result.path)}: {result.files} files, "
+    console.print(f"[bold green]{escape(name)}[/] laid out at {escape(str(result.path))}: {result.files} files, "
                   f"{result.bytes:,} bytes, variant {result.variant or 'unknown'}; {result.reference_checked} files "
                   "checked against the previous MANIFEST.sha256")
     for s in result.sources:
         first = "recorded as first download" if s["first_download"] else "matches the first download"
         resumed = f", resumed at byte {s['resumed_from']:,}" if s["resumed_from"] else ""
-        console.print(f"  {escape(s['url'])}: {s['size']:,} bytes, sha256 {s['sha256']} ({first}{resumed})")
+        console.print(f"  {escape(str(s['url']))}: {s['size']:,} bytes, sha256 {s['sha256']} ({first}{resumed})")
     for n in result.notes:
         console.print(f"  [yellow]note:[/] {escape(n)}")
 
@@ -152,7 +152,7 @@ def verify(
         console.print_json(report.to_json())
     else:
         table = Table(show_lines=True,
-                      title=f"data home {report.home}" + ("" if report.checksums else " (no checksums)"))
+                      title=escape(f"data home {report.home}") + ("" if report.checksums else " (no checksums)"))
         for col in ("dataset", "status", "variant", "manifest"):
             table.add_column(col, no_wrap=True)
         table.add_column("counts", min_width=16)

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark.",
@@ -24,18 +25,19 @@ def estimate(
     variant: Annotated[str, typer.Option("--variant", help="madgwick: original_c | fixed")] = "original_c",
 ) -> None:
     """Estimate the orientation of FILE's IMU and write it to OUT."""
-    from inertia.cli.main import console
+    from inertia.cli.main import STREAM_SUFFIXES, check_output, say
     from inertia.io import broad  # noqa: F401  (registers the .mat reader)
     from inertia.io.open import open_recording
     from inertia.orientation.api import estimate_orientation
 
+    check_output(out, suffixes=STREAM_SUFFIXES)
     streams = open_recording(file)
     stream = next(iter(streams.values()))
     res = estimate_orientation(stream, method, sensor=sensor, use_mag=not no_mag, offline=offline, beta=beta,
                                variant=variant)
     path = res.save(out)
     md = res.metadata
-    console.print(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
+    say(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
 
 
 @app.command()
@@ -47,12 +49,14 @@ def benchmark(
     trial: Annotated[list[str] | None, typer.Option("--trial", help="Only this trial (repeatable).")] = None,
 ) -> None:
     """Run every method on BROAD (and RepoIMU), print the table, write the JSON."""
-    from inertia.cli.main import console, err_console
+    from inertia.cli.main import check_output, console, err_console, say
+    from inertia.core.atomic import write_text
     from inertia.orientation.benchmark import run_benchmark
 
+    check_output(json_out, "--json")
     res = run_benchmark(broad, repoimu_dir=repoimu, quick=quick, trials=trial or None,
-                        progress=lambda m: err_console.print(f"[dim]{m}[/]"))
-    json_out.write_text(res.to_json(), encoding="utf-8")
+                        progress=lambda m: err_console.print(m, style="dim", markup=False))
+    write_text(json_out, res.to_json())
     table = Table("method", "setting", "dims", "all total", "all incl", "undist. total", "dist. total",
                   "samples/s", title=f"BROAD, {len(res.trials)} trials (RMSE, deg)")
 
@@ -61,7 +65,8 @@ def benchmark(
 
     for row in res.table():
         thr = row["throughput"]
-        table.add_row(row["key"], row["setting"], row["dims"], f(row["all.total_rmse_deg"]),
+        table.add_row(escape(str(row["key"])), escape(str(row["setting"])), escape(str(row["dims"])),
+                      f(row["all.total_rmse_deg"]),
                       f(row["all.inclination_rmse_deg"]), f(row["undisturbed.total_rmse_deg"]),
                       f(row["disturbed.total_rmse_deg"]), "-" if thr is None else f"{thr:,.0f}")
     console.print(table)
@@ -72,8 +77,8 @@ def benchmark(
                    title=f"RepoIMU T-stick, {len(g['all'])} trials, {len(g['unsaturated'])} unsaturated (RMSE, deg)")
         for key, m in repo["methods"].items():
             a, u = m["means"]["all"], m["means"]["unsaturated"]
-            rt.add_row(key, f(a["inclination_rmse_deg"]), f(u["inclination_rmse_deg"]), f(u["total_rmse_deg"]),
+            rt.add_row(escape(key), f(a["inclination_rmse_deg"]), f(u["inclination_rmse_deg"]), f(u["total_rmse_deg"]),
                        f(u["heading_rmse_deg"]))
         console.print(rt)
-    console.print(f"wall time {res.wall_time_s:.1f} s; RepoIMU: {res.repoimu.get('status')} "
-                  f"{res.repoimu.get('reason', '')}; JSON -> {json_out}")
+    say(f"wall time {res.wall_time_s:.1f} s; RepoIMU: {res.repoimu.get('status')} "
+        f"{res.repoimu.get('reason', '')}; JSON -> {json_out}")
