@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +19,24 @@ def test_version():
 
 
 def test_demo_writes_outputs(tmp_path):
-    r = runner.invoke(app, ["demo", "--out", str(tmp_path / "d")])
+    out = tmp_path / "d"
+    r = runner.invoke(app, ["demo", "--out", str(out)])
     assert r.exit_code == 0, r.stdout
-    outputs = json.loads((tmp_path / "d" / "demo.json").read_text())
-    assert outputs and all((tmp_path / "d").joinpath(p).exists() or p for p in outputs.values())
+    outputs = json.loads((out / "demo.json").read_text())
+    expected = {"thigh_stream", "body_pose", "body_compare", "body_animation", "virtual_imu", "orientation_report",
+                "thigh_theta_figure"}
+    assert expected <= set(outputs)
+    for name, p in outputs.items():
+        path = out.joinpath(p)
+        assert path.parent == out and path.is_file() and path.stat().st_size > 0, name
+        assert f"{name}: {p}" in r.stdout
+    report = json.loads(Path(outputs["orientation_report"]).read_text())
+    assert {"what", "ideal_signals", "mpu9250_noise"} <= set(report)
+    assert 0.0 <= report["ideal_signals"]["median_deg"] <= report["ideal_signals"]["p95_deg"] < 90.0
+    assert SensorStream.load(outputs["thigh_stream"]).n == 1000
+    for figure in ("body_pose", "body_compare", "thigh_theta_figure"):
+        assert Path(outputs[figure]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", figure
+    assert not [p.name for p in out.iterdir() if p.name.endswith((".tmp", ".part"))]
 
 
 def test_info_on_a_stream_file(tmp_path):

@@ -93,9 +93,10 @@ def check_output(path: Path, option: str = "--out", *, suffixes: Sequence[str] |
     ``suffixes`` (e.g. ``(".npz", ".parquet")``) also checks the file name's suffix. Raises
     :class:`~inertia.core.errors.ValidationError` naming the option, the path and what to change.
     """
+    check_writable(path, what=option)
     if suffixes is not None and path.suffix not in suffixes:
         raise ValidationError(f"{option} {str(path)!r}: the file name must end in {' or '.join(suffixes)}")
-    return check_writable(path, what=option)
+    return path
 
 
 def _version(value: bool) -> None:
@@ -298,16 +299,22 @@ def _run(argv: list[str]) -> tuple[int, str | None, BaseException | None]:
     return code, "interrupted" if code == EXIT_INTERRUPTED else None, None
 
 
+def _take_debug(args: list[str]) -> tuple[list[str], bool]:
+    """``--debug`` anywhere before ``--`` (one appends it to the failing command line), taken out of ``args``."""
+    end = args.index("--") if "--" in args else len(args)
+    kept = [a for a in args[:end] if a != "--debug"]
+    return kept + args[end:], len(kept) < end
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``inertia``: run the command line given (default ``sys.argv[1:]``) and exit.
 
     Exits 0 on success (also when stdout is closed early by ``| head``), :data:`EXIT_ERROR` with
     ``error: <message>`` for inertia's errors and for OS errors of the environment, :data:`EXIT_BUG` with one
     line naming the command and its files for anything unexpected, :data:`EXIT_INTERRUPTED` on Ctrl-C, click's
-    code (2) for a usage error. ``--debug`` or ``INERTIA_DEBUG=1`` adds the traceback.
+    code (2) for a usage error. ``--debug`` (anywhere on the line) or ``INERTIA_DEBUG=1`` adds the traceback.
     """
-    args = list(sys.argv[1:] if argv is None else argv)
-    _Session.debug = False
+    args, _Session.debug = _take_debug(list(sys.argv[1:] if argv is None else argv))
     try:
         with _clean_warnings() as lines:
             code, message, exc = _run(args)
