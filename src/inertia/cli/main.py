@@ -26,7 +26,7 @@ from rich.console import Console
 
 import inertia
 from inertia.core.atomic import check_writable
-from inertia.core.errors import InertiaError, ValidationError
+from inertia.core.errors import InertiaError, InertiaWarning, ValidationError
 
 EXIT_ERROR = 1  # an inertia error or an OSError of the environment (no space, no permission): the input's fault
 EXIT_BUG = 70  # sysexits' EX_SOFTWARE: anything unexpected; click already uses 2 for a usage error
@@ -162,7 +162,7 @@ class _WarningLines:
     def show(self, message: Warning | str, category: type[Warning], filename: str, lineno: int,
              file: TextIO | None = None, line: str | None = None) -> None:
         text = " ".join(str(message).splitlines()) or category.__name__
-        if not issubclass(category, inertia.InertiaWarning) and category is not UserWarning:
+        if not issubclass(category, InertiaWarning) and category is not UserWarning:
             text += f" ({category.__name__})"
         self.counts[text] += 1
         if self.counts[text] == 1:
@@ -181,7 +181,7 @@ def _clean_warnings() -> Iterator[_WarningLines]:
     with warnings.catch_warnings():
         # every occurrence of a data quirk reaches the hook, which counts them (Python's own registry would drop
         # repeats from one line of code silently); other categories keep Python's filters
-        warnings.simplefilter("always", inertia.InertiaWarning)
+        warnings.simplefilter("always", InertiaWarning)
         warnings.showwarning = lines.show
         yield lines
 
