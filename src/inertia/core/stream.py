@@ -20,8 +20,6 @@ import fnmatch
 import itertools
 import json
 import re
-import zipfile
-import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
@@ -32,13 +30,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations, units
-from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
 
 __all__ = ["Channel", "Interval", "SensorStream"]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_\-]+\.[A-Za-z0-9_\-]+$")
-_FORMAT_VERSION = 1
 
 KINDS = ("acc", "gyr", "mag", "quat", "pos", "vel", "baro", "rss", "range", "angle", "label", "mask", "other")
 """Known channel kinds. ``quat`` channels are resampled by slerp, ``label``/``mask`` by previous value."""
@@ -639,85 +636,43 @@ class SensorStream:
                 and _jsonable(self._metadata) == _jsonable(other._metadata))
 
     # ---- persistence ----------------------------------------------------------------------------------------
-    def _header(self) -> dict[str, Any]:
-        return {
-            "format": "inertia.SensorStream",
-            "version": _FORMAT_VERSION,
-            "rate": self._rate,
-            "channels": {nm: {"unit": c.unit, "frame": c.frame, "components": list(c.components), "kind": c.kind,
-                              "dtype": c.data.dtype.str, "shape": list(c.data.shape)}
-                         for nm, c in self._channels.items()},
-            "intervals": [i.to_dict() for i in self._intervals],
-            "metadata": _jsonable(self._metadata),
-        }
-
     def save(self, path: str | PathLike[str]) -> Path:
-        """Save losslessly to ``.npz`` (numpy, always available) or ``.parquet`` (needs ``pyarrow``)."""
-        path = Path(path)
-        if path.suffix == ".npz":
-            arrays = {"time": self._time}
-            arrays.update({f"ch{k}": c.data for k, c in enumerate(self._channels.values())})
-            header = np.frombuffer(json.dumps(self._header()).encode(), dtype=np.uint8)
-            tmp = path.with_name(path.name + ".part")
-            with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, header=header, **arrays)
-            tmp.replace(path)
-            return path
-        if path.suffix == ".parquet":
-            from inertia.core import parquet
+        """Save losslessly to ``.npz`` (numpy, always available) or ``.parquet`` (needs ``pyarrow``).
 
-            parquet.write(self, path)
-            return path
-        raise ValidationError(f"cannot save to {path.name!r}: use a .npz or .parquet file name")
+        The write is atomic (:mod:`inertia.core.atomic`): a unique temporary file beside ``path`` replaces it in
+        one step, so ``path`` is always a complete file, even with concurrent savers; nothing is left on an error.
+        Raises :class:`ValidationError` for another suffix or a folder that does not exist or is not writable.
+        """
+        from inertia.core.atomic import check_writable
+
+        path = Path(path)
+        if path.suffix not in (".npz", ".parquet"):
+            raise ValidationError(f"cannot save to {path.name!r}: use a .npz or .parquet file name")
+        check_writable(path, what="stream file")
+        if path.suffix == ".npz":
+            from inertia.core import npz
+
+            return npz.write(self, path)
+        from inertia.core import parquet
+
+        return parquet.write(self, path)
 
     @classmethod
     def load(cls, path: str | PathLike[str]) -> SensorStream:
-        """Load a stream written by :meth:`save` (``.npz`` or ``.parquet``)."""
+        """Load a stream written by :meth:`save` (``.npz`` or ``.parquet``).
+
+        Everything the file declares (header, member shapes and dtypes, sizes) is validated before any data is
+        read; a damaged or foreign file raises :class:`~inertia.core.errors.FileFormatError` naming the file and
+        the field (see :mod:`inertia.core.npz`).
+        """
         path = Path(path)
         if path.suffix == ".parquet":
             from inertia.core import parquet
 
             return parquet.read(path)
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                header = json.loads(bytes(z["header"]).decode())
-                arrays = {k: z[k] for k in z.files}
-        except FileNotFoundError:
-            raise
-        except (OSError, ValueError, KeyError, EOFError, NotImplementedError, RuntimeError, zipfile.BadZipFile,
-                zlib.error) as exc:  # zipfile raises NotImplementedError/RuntimeError for odd or "encrypted" members
-            raise FileFormatError(path, f"not an inertia stream file (.npz with a header): {exc}") from None
-        if not isinstance(header, dict) or "time" not in arrays:
-            raise FileFormatError(path, "not an inertia stream file", field="header" if "time" in arrays else "time")
-        channels = header.get("channels", {})
-        n_ch = len(channels) if isinstance(channels, dict) else 0
-        return cls._from_header(path, header, arrays["time"], [arrays.get(f"ch{k}") for k in range(n_ch)])
+        from inertia.core import npz
 
-    @classmethod
-    def _from_header(cls, path: Path, header: Mapping[str, Any], time: NDArray[Any],
-                     datas: Sequence[NDArray[Any] | None]) -> SensorStream:
-        if header.get("format") != "inertia.SensorStream":
-            raise FileFormatError(path, "missing inertia.SensorStream header", field="header")
-        version = header.get("version", 0)
-        if not isinstance(version, int) or version > _FORMAT_VERSION:
-            raise FileFormatError(path, f"unsupported format version {version!r} (this inertia reads "
-                                  f"<= {_FORMAT_VERSION})", field="version")
-        nm = "header"
-        try:
-            chans = {}
-            for (nm, spec), data in zip(header["channels"].items(), datas, strict=True):
-                if data is None:
-                    raise FileFormatError(path, "channel data missing", field=nm)
-                chans[nm] = Channel(data.reshape(spec["shape"]), spec["unit"], spec["frame"],
-                                    tuple(spec["components"]), spec["kind"])
-            nm = "header"
-            return cls(time, chans, rate=header["rate"],
-                       intervals=[Interval.from_dict(d) for d in header["intervals"]],
-                       metadata=header["metadata"])
-        except FileFormatError:
-            raise
-        except (ValidationError, KeyError, TypeError, ValueError, AttributeError) as exc:
-            raise FileFormatError(path, f"inconsistent stream file: {type(exc).__name__}: {exc}", field=nm) from None
+        return npz.read(path)
 
 
 def _interp(t: NDArray[np.float64], y: NDArray[Any], new_t: NDArray[np.float64], method: str, *,

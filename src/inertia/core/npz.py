@@ -1,0 +1,474 @@
+"""The inertia stream file: the header schema shared by ``.npz`` and ``.parquet``, and the bounded ``.npz`` container.
+
+A stream file holds a JSON *header* (format, version, rate, one spec per channel with unit, frame, components,
+kind, dtype and shape, the intervals and the metadata) beside the arrays. Reading is validated from the outside in,
+and no data is read before everything that describes it agrees:
+
+1. the header is parsed and checked by :func:`validate_header` (the one schema check of both formats), including
+   a bound on the total size it declares (:func:`memory_limit`);
+2. in an ``.npz``, the zip central directory must list exactly the members the header names (``header``, ``time``,
+   ``ch0`` ... ``chN-1``); each member's ``.npy`` header is parsed (size-bounded, no pickle, numeric dtypes only)
+   and must agree with the JSON header; its uncompressed size in the zip directory must equal the ``.npy`` header
+   plus shape x itemsize;
+3. only then is data read, each member to its end so that the zip CRC-32 is checked (a flipped byte is refused,
+   never loaded as different data).
+
+Every failure is a :class:`~inertia.core.errors.FileFormatError` naming the file, the field (channel, member or
+header key) and what was expected.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import struct
+import warnings
+import zipfile
+import zlib
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+from numpy.lib import format as npy_format
+from numpy.typing import NDArray
+
+from inertia.core import units
+from inertia.core.atomic import atomic_write
+from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.stream import _KIND_DTYPES, _NAME_RE, KINDS, Channel, Interval, SensorStream, _jsonable
+
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "ChannelSpec",
+    "StreamHeader",
+    "build_stream",
+    "memory_limit",
+    "read",
+    "stream_header",
+    "validate_header",
+    "write",
+]
+
+FORMAT = "inertia.SensorStream"
+FORMAT_VERSION = 1
+
+_HEADER_KEYS = ("format", "version", "rate", "channels", "intervals", "metadata")
+_SPEC_KEYS = ("unit", "frame", "components", "kind", "dtype", "shape")
+_MAX_JSON_BYTES = 64 << 20  # the JSON header (metadata included); far above any real one
+_MAX_NPY_HEADER = 65536  # numpy writes <= a few hundred bytes; numpy itself refuses > 10000 characters
+_ALLOWED_COMPRESSION = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)  # what numpy.savez(_compressed) writes
+
+# what zipfile, zlib and struct raise for a damaged archive (zipfile uses NotImplementedError/RuntimeError for odd
+# or "encrypted" members)
+_ZIP_ERRORS = (OSError, EOFError, ValueError, NotImplementedError, RuntimeError, OverflowError, struct.error,
+               zipfile.BadZipFile, zlib.error)
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """A channel as the header declares it (validated): its shape is ``(n,)`` or ``(n, k)``."""
+
+    unit: str
+    frame: str
+    components: tuple[str, ...]
+    kind: str
+    dtype: np.dtype[Any]
+    shape: tuple[int, ...]
+
+    @property
+    def nbytes(self) -> int:
+        """Size of the declared data in bytes (a Python int: no overflow)."""
+        return math.prod(self.shape) * self.dtype.itemsize
+
+
+@dataclass(frozen=True)
+class StreamHeader:
+    """A validated stream-file header; ``n`` is the number of samples the channels declare (None: no channels)."""
+
+    rate: float | None
+    channels: dict[str, ChannelSpec]
+    intervals: list[Interval]
+    metadata: dict[str, Any]
+    n: int | None
+
+
+def memory_limit() -> int:
+    """The most bytes a stream file may declare: half the machine's physical memory (at least 64 MiB)."""
+    try:
+        phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):  # no sysconf (Windows) or the names are unknown
+        phys = 8 << 30
+    return max(int(phys) // 2, 64 << 20)
+
+
+def _fail(path: Path | None, reason: str, field: str | None = None) -> NoReturn:
+    raise FileFormatError(path, reason, field=field)
+
+
+# ---- header ---------------------------------------------------------------------------------------------------
+def stream_header(stream: SensorStream) -> dict[str, Any]:
+    """The JSON header of ``stream`` (what :func:`validate_header` accepts back)."""
+    return {
+        "format": FORMAT,
+        "version": FORMAT_VERSION,
+        "rate": stream.rate,
+        "channels": {nm: {"unit": c.unit, "frame": c.frame, "components": list(c.components), "kind": c.kind,
+                          "dtype": c.data.dtype.str, "shape": list(c.data.shape)}
+                     for nm, c in stream.channels.items()},
+        "intervals": [i.to_dict() for i in stream.intervals],
+        "metadata": _jsonable(stream.metadata),
+    }
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_keys(path: Path | None, obj: Mapping[str, Any], keys: Sequence[str], field: str) -> None:
+    missing = [k for k in keys if k not in obj]
+    if missing:
+        _fail(path, f"the header has no {missing[0]!r} (expected keys: {', '.join(keys)})", field)
+    extra = sorted(set(obj) - set(keys))
+    if extra:
+        _fail(path, f"unexpected header key {extra[0]!r} (expected keys: {', '.join(keys)})", field)
+
+
+def _channel_spec(path: Path | None, name: Any, spec: Any) -> ChannelSpec:
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        _fail(path, f"channel name {name!r} must be '<sensor>.<quantity>' (letters, digits, '_' or '-')", "channels")
+    if not isinstance(spec, dict):
+        _fail(path, f"a channel spec must be a JSON object, got {type(spec).__name__}", name)
+    _check_keys(path, spec, _SPEC_KEYS, name)
+    kind = spec["kind"]
+    if kind not in KINDS:
+        _fail(path, f"kind {kind!r} is not one of {', '.join(KINDS)}", name)
+    unit = spec["unit"]
+    if not isinstance(unit, str):
+        _fail(path, f"unit must be a string, got {unit!r}", name)
+    try:
+        unit = units.normalize_unit(unit)
+    except ValidationError as exc:
+        _fail(path, f"unit: {exc}", name)
+    frame = spec["frame"]
+    if not isinstance(frame, str) or not frame:
+        _fail(path, f"frame must be a non-empty string, got {frame!r}", name)
+    comps = spec["components"]
+    if not isinstance(comps, list) or not all(isinstance(c, str) for c in comps):
+        _fail(path, f"components must be a list of strings, got {comps!r}", name)
+    expected = _KIND_DTYPES.get(kind, np.dtype(np.float64))
+    dtype = _dtype(path, spec["dtype"], name)
+    if dtype.kind != expected.kind or dtype.itemsize != expected.itemsize:
+        _fail(path, f"dtype {spec['dtype']!r} does not fit kind {kind!r} (expected {expected.name})", name)
+    shape = spec["shape"]
+    if (not isinstance(shape, list) or len(shape) not in (1, 2) or not all(_is_int(d) and d >= 0 for d in shape)):
+        _fail(path, f"shape must be [n] or [n, k] with non-negative integers, got {shape!r}", name)
+    if len(shape) == 1 and comps:
+        _fail(path, f"a scalar channel (shape [n]) has no components, got {comps!r}", name)
+    if len(shape) == 2 and comps and len(comps) != shape[1]:
+        _fail(path, f"{len(comps)} components for a channel of width {shape[1]}", name)
+    return ChannelSpec(unit, frame, tuple(comps), kind, dtype, tuple(shape))
+
+
+def _dtype(path: Path | None, descr: Any, field: str) -> np.dtype[Any]:
+    if not isinstance(descr, str) or len(descr) > 8:
+        _fail(path, f"dtype must be a short numpy type string such as '<f8', got {descr!r}", field)
+    try:
+        return np.dtype(descr)
+    except (TypeError, ValueError, SyntaxError):
+        _fail(path, f"dtype {descr!r} is not a numpy type", field)
+
+
+def _interval(path: Path | None, k: int, d: Any) -> Interval:
+    field = f"intervals[{k}]"
+    if not isinstance(d, dict):
+        _fail(path, f"an interval must be a JSON object, got {type(d).__name__}", field)
+    for key in ("start", "stop"):
+        if not _is_number(d.get(key)):
+            _fail(path, f"{key} must be a number of seconds, got {d.get(key)!r}", field)
+    for key in ("label", "track"):
+        if not isinstance(d.get(key, ""), str):
+            _fail(path, f"{key} must be a string, got {d.get(key)!r}", field)
+    if not isinstance(d.get("attrs", {}), dict):
+        _fail(path, f"attrs must be a JSON object, got {d.get('attrs')!r}", field)
+    if "label" not in d:
+        _fail(path, "an interval needs a label", field)
+    try:
+        return Interval.from_dict(d)
+    except ValidationError as exc:
+        _fail(path, str(exc), field)
+
+
+def validate_header(path: str | PathLike[str] | None, header: Any) -> StreamHeader:
+    """Check a parsed JSON stream header before any data is read; the shared schema of ``.npz`` and ``.parquet``.
+
+    Parameters
+    ----------
+    path : the file the header comes from (named in errors).
+    header : the parsed JSON object.
+
+    Returns
+    -------
+    StreamHeader
+        The header with units normalised, dtypes parsed, intervals built and the sample count ``n``.
+
+    Raises
+    ------
+    FileFormatError
+        Naming the field (header key, channel name, ``intervals[k]``) and what was expected; also when the data it
+        declares would exceed :func:`memory_limit`.
+    """
+    p = None if path is None else Path(path)
+    if not isinstance(header, dict):
+        _fail(p, f"the header must be a JSON object, got {type(header).__name__}", "header")
+    if header.get("format") != FORMAT:
+        _fail(p, f"not an inertia stream header (format {header.get('format')!r}, expected {FORMAT!r})", "format")
+    version = header.get("version")
+    if not _is_int(version) or not 1 <= version <= FORMAT_VERSION:
+        _fail(p, f"unsupported format version {version!r} (this inertia reads 1 to {FORMAT_VERSION})", "version")
+    _check_keys(p, header, _HEADER_KEYS, "header")
+    rate = header["rate"]
+    if rate is not None and not (_is_number(rate) and math.isfinite(rate) and rate > 0):
+        _fail(p, f"rate must be null or a positive number of Hz, got {rate!r}", "rate")
+    channels = header["channels"]
+    if not isinstance(channels, dict):
+        _fail(p, f"channels must be a JSON object, got {type(channels).__name__}", "channels")
+    specs = {nm: _channel_spec(p, nm, spec) for nm, spec in channels.items()}
+    n = None
+    for nm, spec in specs.items():
+        if n is None:
+            n = spec.shape[0]
+        elif spec.shape[0] != n:
+            _fail(p, f"declares {spec.shape[0]} samples, the channels before it {n}", nm)
+    total = sum(s.nbytes for s in specs.values()) + (n or 0) * 8
+    if total > memory_limit():
+        _fail(p, f"the header declares {total} bytes of data, more than this machine's limit of "
+                 f"{memory_limit()} bytes (half its memory): refused before reading", "channels")
+    intervals = header["intervals"]
+    if not isinstance(intervals, list):
+        _fail(p, f"intervals must be a JSON list, got {type(intervals).__name__}", "intervals")
+    ivs = [_interval(p, k, d) for k, d in enumerate(intervals)]
+    metadata = header["metadata"]
+    if not isinstance(metadata, dict):
+        _fail(p, f"metadata must be a JSON object, got {type(metadata).__name__}", "metadata")
+    return StreamHeader(None if rate is None else float(rate), specs, ivs, metadata, n)
+
+
+def check_time(path: str | PathLike[str] | None, time: NDArray[Any], n: int | None) -> None:
+    """Check the time array read from a file: float64, 1-D, ``n`` samples, finite, strictly increasing."""
+    p = None if path is None else Path(path)
+    if time.dtype.kind != "f" or time.dtype.itemsize != 8 or time.ndim != 1:
+        _fail(p, f"time must be a 1-D float64 array, got {time.dtype} of shape {time.shape}", "time")
+    if n is not None and time.size != n:
+        _fail(p, f"time has {time.size} samples but the channels declare {n}", "time")
+    bad = np.flatnonzero(~np.isfinite(time))
+    if bad.size:
+        _fail(p, f"time must be finite; sample {int(bad[0])} is {time[bad[0]]}", "time")
+    if time.size > 1:
+        back = np.flatnonzero(np.diff(time) <= 0)
+        if back.size:
+            k = int(back[0]) + 1
+            _fail(p, f"time must be strictly increasing; sample {k} ({time[k]!r}) follows {time[k - 1]!r}", "time")
+
+
+def build_stream(path: str | PathLike[str] | None, header: StreamHeader, time: NDArray[Any],
+                 datas: Sequence[NDArray[Any]]) -> SensorStream:
+    """The stream of a validated header, its time and one array per channel (in header order, declared shapes)."""
+    p = None if path is None else Path(path)
+    check_time(p, time, header.n)
+    chans = {}
+    for (nm, spec), data in zip(header.channels.items(), datas, strict=True):
+        if data.shape != spec.shape or data.dtype.kind != spec.dtype.kind:
+            _fail(p, f"data of shape {data.shape} ({data.dtype}), header declares {spec.shape} ({spec.dtype})", nm)
+        try:
+            chans[nm] = Channel(data, spec.unit, spec.frame, spec.components, spec.kind)
+        except ValidationError as exc:
+            _fail(p, str(exc), nm)
+    try:
+        return SensorStream(time, chans, rate=header.rate, intervals=header.intervals, metadata=header.metadata)
+    except ValidationError as exc:
+        _fail(p, str(exc), "rate" if "rate" in str(exc) else "header")
+
+
+# ---- .npz ------------------------------------------------------------------------------------------------------
+def write(stream: SensorStream, path: str | PathLike[str]) -> Path:
+    """Write ``stream`` to ``path`` as a compressed ``.npz`` atomically (see :mod:`inertia.core.atomic`)."""
+    path = Path(path)
+    arrays = {"header": np.frombuffer(json.dumps(stream_header(stream)).encode(), dtype=np.uint8),
+              "time": stream.time}
+    arrays.update({f"ch{k}": c.data for k, c in enumerate(stream.channels.values())})
+    with atomic_write(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+    return path
+
+
+@dataclass(frozen=True)
+class _Member:
+    info: zipfile.ZipInfo
+    shape: tuple[int, ...]
+    fortran: bool
+    dtype: np.dtype[Any]
+    offset: int  # bytes of .npy header before the data
+
+    @property
+    def nbytes(self) -> int:
+        return math.prod(self.shape) * self.dtype.itemsize
+
+
+@contextlib.contextmanager
+def _damage(path: Path, field: str | None) -> Iterator[None]:
+    """Turn what zipfile/zlib raise for a damaged member into a FileFormatError naming the member."""
+    try:
+        yield
+    except FileFormatError:
+        raise
+    except MemoryError:
+        _fail(path, "not enough memory to read the member", field)
+    except _ZIP_ERRORS as exc:
+        _fail(path, f"damaged member ({type(exc).__name__}: {exc})", field)
+
+
+def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: str) -> _Member:
+    """Parse a member's ``.npy`` header (bounded, numeric dtypes only) and check its zip size against it."""
+    if info.flag_bits & 0x1:
+        _fail(path, "the member is encrypted", field)
+    if info.compress_type not in _ALLOWED_COMPRESSION:
+        _fail(path, f"the member uses zip compression method {info.compress_type} (expected stored or deflated)",
+              field)
+    with _damage(path, field), zf.open(info) as fh:
+        magic = fh.read(8)
+        if len(magic) < 8 or magic[:6] != npy_format.MAGIC_PREFIX:
+            _fail(path, "the member is not a .npy array (no NUMPY magic)", field)
+        version = (magic[6], magic[7])
+        if version not in ((1, 0), (2, 0)):
+            _fail(path, f"the member's .npy version {version} is not 1.0 or 2.0", field)
+        size_fmt = "<H" if version == (1, 0) else "<I"
+        raw_len = fh.read(struct.calcsize(size_fmt))
+        if len(raw_len) != struct.calcsize(size_fmt):
+            _fail(path, "the member's .npy header is truncated", field)
+        (hlen,) = struct.unpack(size_fmt, raw_len)
+        if hlen > _MAX_NPY_HEADER:
+            _fail(path, f"the member's .npy header declares {hlen} bytes (at most {_MAX_NPY_HEADER})", field)
+        text = fh.read(hlen)
+    if len(text) != hlen:
+        _fail(path, "the member's .npy header is truncated", field)
+    prefix = magic + raw_len + text
+    buf = io.BytesIO(prefix)
+    try:
+        npy_format.read_magic(buf)
+        with warnings.catch_warnings():  # numpy warns about headers written by Python 2; the checks below decide
+            warnings.simplefilter("ignore")
+            reader = npy_format.read_array_header_1_0 if version == (1, 0) else npy_format.read_array_header_2_0
+            shape, fortran, dtype = reader(buf, max_header_size=_MAX_NPY_HEADER)
+    except (ValueError, TypeError, SyntaxError, UnicodeDecodeError, MemoryError, RecursionError):
+        # numpy's own message suggests allow_pickle: never shown
+        _fail(path, "the member's .npy header is malformed (expected shape, fortran_order and a numeric descr)", field)
+    if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None or dtype.kind not in "fiub":
+        _fail(path, f"the member holds dtype {dtype} (only plain numeric arrays are read: float, int, uint, bool)",
+              field)
+    if not all(_is_int(d) and d >= 0 for d in shape):
+        _fail(path, f"the member declares shape {shape}", field)
+    member = _Member(info, tuple(shape), bool(fortran), dtype, len(prefix))
+    if info.file_size != member.offset + member.nbytes:
+        _fail(path, f"the zip directory gives the member {info.file_size} bytes, its .npy header declares "
+                    f"{member.offset + member.nbytes} (shape {member.shape}, {dtype})", field)
+    return member
+
+
+def _read_data(path: Path, zf: zipfile.ZipFile, m: _Member, field: str) -> NDArray[Any]:
+    """The member's array, read to the member's end so that zipfile checks its CRC-32."""
+    with _damage(path, field), zf.open(m.info) as fh:
+        head = fh.read(m.offset)
+        data = fh.read(m.nbytes)
+        rest = fh.read(1)
+    if len(head) != m.offset or len(data) != m.nbytes:
+        _fail(path, f"the member is truncated ({len(head) + len(data)} of {m.offset + m.nbytes} bytes)", field)
+    if rest:
+        _fail(path, "the member has bytes after its array", field)
+    arr = np.frombuffer(data, dtype=m.dtype)
+    return arr.reshape(m.shape, order="F" if m.fortran else "C")
+
+
+def _read_json(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> Any:
+    if info.file_size > _MAX_JSON_BYTES:
+        _fail(path, f"the header member declares {info.file_size} bytes (at most {_MAX_JSON_BYTES})", "header")
+    m = _npy_header(path, zf, info, "header")
+    if m.dtype != np.dtype(np.uint8) or len(m.shape) != 1:
+        _fail(path, f"the header member must be a 1-D uint8 array, got {m.dtype} of shape {m.shape}", "header")
+    raw = _read_data(path, zf, m, "header").tobytes()
+    try:
+        return json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        _fail(path, f"the header is not valid UTF-8 JSON ({exc})", "header")
+
+
+def _members(path: Path, zf: zipfile.ZipFile) -> dict[str, zipfile.ZipInfo]:
+    infos: dict[str, zipfile.ZipInfo] = {}
+    for info in zf.infolist():
+        if info.filename in infos:
+            _fail(path, "the archive lists this member twice", info.filename)
+        infos[info.filename] = info
+    if "header.npy" not in infos:
+        _fail(path, "not an inertia stream file: the .npz has no header member "
+                    f"(members: {', '.join(list(infos)[:5]) or 'none'})", "header")
+    return infos
+
+
+def _read_zip(path: Path, zf: zipfile.ZipFile) -> SensorStream:
+    infos = _members(path, zf)
+    header = validate_header(path, _read_json(path, zf, infos["header.npy"]))
+    names = ["time", *(f"ch{k}" for k in range(len(header.channels)))]
+    unexpected = sorted(set(infos) - {"header.npy", *(f"{nm}.npy" for nm in names)})
+    if unexpected:
+        _fail(path, f"unexpected member (the header names {', '.join(names)}): not read", unexpected[0])
+    for nm in names:
+        if f"{nm}.npy" not in infos:
+            _fail(path, "member missing", nm)
+    members = {nm: _npy_header(path, zf, infos[f"{nm}.npy"], nm) for nm in names}
+    _check_members(path, header, members)
+    time = _read_data(path, zf, members["time"], "time")
+    check_time(path, time, header.n)
+    datas = [_read_data(path, zf, members[f"ch{k}"], nm) for k, nm in enumerate(header.channels)]
+    return build_stream(path, header, time, datas)
+
+
+def _check_members(path: Path, header: StreamHeader, members: Mapping[str, _Member]) -> None:
+    t = members["time"]
+    if len(t.shape) != 1 or t.dtype.kind != "f" or t.dtype.itemsize != 8:
+        _fail(path, f"time must be a 1-D float64 array, the member holds {t.dtype} of shape {t.shape}", "time")
+    if header.n is not None and t.shape[0] != header.n:
+        _fail(path, f"time has {t.shape[0]} samples, the channels declare {header.n}", "time")
+    for k, (nm, spec) in enumerate(header.channels.items()):
+        m = members[f"ch{k}"]
+        if m.shape != spec.shape or m.dtype.kind != spec.dtype.kind or m.dtype.itemsize != spec.dtype.itemsize:
+            _fail(path, f"member ch{k} holds {m.dtype} of shape {m.shape}, the header declares {spec.dtype} of "
+                        f"shape {spec.shape}", nm)
+    total = sum(m.nbytes for m in members.values())
+    if total > memory_limit():
+        _fail(path, f"the members declare {total} bytes of data, more than this machine's limit of "
+                    f"{memory_limit()} bytes: refused before reading", "time")
+
+
+def read(path: str | PathLike[str]) -> SensorStream:
+    """Read a stream written by :func:`write`; validated before any data is read (see the module docstring)."""
+    path = Path(path)
+    try:
+        zf = zipfile.ZipFile(path)
+    except FileNotFoundError:
+        _fail(path, "no such file (cannot read it)")
+    except IsADirectoryError:
+        _fail(path, "cannot read the file: it is a directory")
+    except _ZIP_ERRORS as exc:
+        _fail(path, f"not an inertia stream file: not a readable .npz (zip) archive ({type(exc).__name__}: {exc})")
+    with _damage(path, None), zf:
+        return _read_zip(path, zf)
