@@ -340,6 +340,7 @@ def _damage(path: Path, field: str | None) -> Iterator[None]:
 
 def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: str) -> _Member:
     """Parse a member's ``.npy`` header (bounded, numeric dtypes only) and check its zip size against it."""
+    field = field if info.filename == f"{field}.npy" else f"{field} (member {info.filename})"
     if info.flag_bits & 0x1:
         _fail(path, "the member is encrypted", field)
     if info.compress_type not in _ALLOWED_COMPRESSION:
@@ -387,6 +388,7 @@ def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: s
 
 def _read_data(path: Path, zf: zipfile.ZipFile, m: _Member, field: str) -> NDArray[Any]:
     """The member's array, read to the member's end so that zipfile checks its CRC-32."""
+    field = field if m.info.filename == f"{field}.npy" else f"{field} (member {m.info.filename})"
     with _damage(path, field), zf.open(m.info) as fh:
         head = fh.read(m.offset)
         data = fh.read(m.nbytes)
@@ -434,7 +436,8 @@ def _read_zip(path: Path, zf: zipfile.ZipFile) -> SensorStream:
     for nm in names:
         if f"{nm}.npy" not in infos:
             _fail(path, "member missing", nm)
-    members = {nm: _npy_header(path, zf, infos[f"{nm}.npy"], nm) for nm in names}
+    fields = dict(zip(names, ["time", *header.channels], strict=True))  # errors name the channel, not "ch3"
+    members = {nm: _npy_header(path, zf, infos[f"{nm}.npy"], fields[nm]) for nm in names}
     _check_members(path, header, members)
     time = _read_data(path, zf, members["time"], "time")
     check_time(path, time, header.n)

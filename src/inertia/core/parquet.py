@@ -118,8 +118,8 @@ def _check_schema(path: Path, pa: Any, schema: Any, header: npz.StreamHeader, n_
         want = arrow_of[dtype.kind]
         got = schema.field(col).type
         if got != want:
-            _fail(path, f"column {col!r} has Arrow type {got}, expected {want} (channel {nm!r})",
-                  col if col == "time" else nm)
+            of = "" if col == "time" else f" (channel {nm!r}, kind {header.channels[nm].kind})"
+            _fail(path, f"column {col!r} has Arrow type {got}, expected {want}{of}", col)
     if header.n is not None and n_rows != header.n:
         _fail(path, f"the table has {n_rows} rows, the header declares {header.n} samples", "channels")
     if n_rows * 8 * len(expected) > npz.memory_limit():
