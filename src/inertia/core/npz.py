@@ -326,43 +326,43 @@ class _Member:
 
 
 @contextlib.contextmanager
-def _damage(path: Path, field: str | None) -> Iterator[None]:
+def _damage(path: Path, field: str | None, what: str = "the archive") -> Iterator[None]:
     """Turn what zipfile/zlib raise for a damaged member into a FileFormatError naming the member."""
     try:
         yield
     except FileFormatError:
         raise
     except MemoryError:
-        _fail(path, "not enough memory to read the member", field)
+        _fail(path, f"not enough memory to read {what}", field)
     except _ZIP_ERRORS as exc:
-        _fail(path, f"damaged member ({type(exc).__name__}: {exc})", field)
+        _fail(path, f"{what} is damaged ({type(exc).__name__}: {exc})", field)
 
 
 def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: str) -> _Member:
     """Parse a member's ``.npy`` header (bounded, numeric dtypes only) and check its zip size against it."""
-    field = field if info.filename == f"{field}.npy" else f"{field} (member {info.filename})"
+    what = f"member {info.filename}"
     if info.flag_bits & 0x1:
-        _fail(path, "the member is encrypted", field)
+        _fail(path, f"{what} is encrypted", field)
     if info.compress_type not in _ALLOWED_COMPRESSION:
-        _fail(path, f"the member uses zip compression method {info.compress_type} (expected stored or deflated)",
+        _fail(path, f"{what} uses zip compression method {info.compress_type} (expected stored or deflated)",
               field)
-    with _damage(path, field), zf.open(info) as fh:
+    with _damage(path, field, what), zf.open(info) as fh:
         magic = fh.read(8)
         if len(magic) < 8 or magic[:6] != npy_format.MAGIC_PREFIX:
-            _fail(path, "the member is not a .npy array (no NUMPY magic)", field)
+            _fail(path, f"{what} is not a .npy array (no NUMPY magic)", field)
         version = (magic[6], magic[7])
         if version not in ((1, 0), (2, 0)):
-            _fail(path, f"the member's .npy version {version} is not 1.0 or 2.0", field)
+            _fail(path, f"{what}'s .npy version {version} is not 1.0 or 2.0", field)
         size_fmt = "<H" if version == (1, 0) else "<I"
         raw_len = fh.read(struct.calcsize(size_fmt))
         if len(raw_len) != struct.calcsize(size_fmt):
-            _fail(path, "the member's .npy header is truncated", field)
+            _fail(path, f"{what}'s .npy header is truncated", field)
         (hlen,) = struct.unpack(size_fmt, raw_len)
         if hlen > _MAX_NPY_HEADER:
-            _fail(path, f"the member's .npy header declares {hlen} bytes (at most {_MAX_NPY_HEADER})", field)
+            _fail(path, f"{what}'s .npy header declares {hlen} bytes (at most {_MAX_NPY_HEADER})", field)
         text = fh.read(hlen)
     if len(text) != hlen:
-        _fail(path, "the member's .npy header is truncated", field)
+        _fail(path, f"{what}'s .npy header is truncated", field)
     prefix = magic + raw_len + text
     buf = io.BytesIO(prefix)
     try:
@@ -373,30 +373,30 @@ def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: s
             shape, fortran, dtype = reader(buf, max_header_size=_MAX_NPY_HEADER)
     except (ValueError, TypeError, SyntaxError, UnicodeDecodeError, MemoryError, RecursionError):
         # numpy's own message suggests allow_pickle: never shown
-        _fail(path, "the member's .npy header is malformed (expected shape, fortran_order and a numeric descr)", field)
+        _fail(path, f"{what}'s .npy header is malformed (expected shape, fortran_order and a numeric descr)", field)
     if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None or dtype.kind not in "fiub":
-        _fail(path, f"the member holds dtype {dtype} (only plain numeric arrays are read: float, int, uint, bool)",
+        _fail(path, f"{what} holds dtype {dtype} (only plain numeric arrays are read: float, int, uint, bool)",
               field)
     if not all(_is_int(d) and d >= 0 for d in shape):
-        _fail(path, f"the member declares shape {shape}", field)
+        _fail(path, f"{what} declares shape {shape}", field)
     member = _Member(info, tuple(shape), bool(fortran), dtype, len(prefix))
     if info.file_size != member.offset + member.nbytes:
-        _fail(path, f"the zip directory gives the member {info.file_size} bytes, its .npy header declares "
+        _fail(path, f"the zip directory gives {what} {info.file_size} bytes, its .npy header declares "
                     f"{member.offset + member.nbytes} (shape {member.shape}, {dtype})", field)
     return member
 
 
 def _read_data(path: Path, zf: zipfile.ZipFile, m: _Member, field: str) -> NDArray[Any]:
     """The member's array, read to the member's end so that zipfile checks its CRC-32."""
-    field = field if m.info.filename == f"{field}.npy" else f"{field} (member {m.info.filename})"
-    with _damage(path, field), zf.open(m.info) as fh:
+    what = f"member {m.info.filename}"
+    with _damage(path, field, what), zf.open(m.info) as fh:
         head = fh.read(m.offset)
         data = fh.read(m.nbytes)
         rest = fh.read(1)
     if len(head) != m.offset or len(data) != m.nbytes:
-        _fail(path, f"the member is truncated ({len(head) + len(data)} of {m.offset + m.nbytes} bytes)", field)
+        _fail(path, f"{what} is truncated ({len(head) + len(data)} of {m.offset + m.nbytes} bytes)", field)
     if rest:
-        _fail(path, "the member has bytes after its array", field)
+        _fail(path, f"{what} has bytes after its array", field)
     arr = np.frombuffer(data, dtype=m.dtype)
     return arr.reshape(m.shape, order="F" if m.fortran else "C")
 
