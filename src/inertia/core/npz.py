@@ -132,7 +132,13 @@ def _is_int(v: Any) -> bool:
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
+    """A JSON number that is a finite float64 (JSON integers may be arbitrarily large)."""
+    if not isinstance(v, int | float) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def _check_keys(path: Path | None, obj: Mapping[str, Any], keys: Sequence[str], field: str) -> None:
@@ -195,7 +201,7 @@ def _interval(path: Path | None, k: int, d: Any) -> Interval:
         _fail(path, f"an interval must be a JSON object, got {type(d).__name__}", field)
     for key in ("start", "stop"):
         if not _is_number(d.get(key)):
-            _fail(path, f"{key} must be a number of seconds, got {d.get(key)!r}", field)
+            _fail(path, f"{key} must be a finite number of seconds, got {d.get(key)!r}", field)
     for key in ("label", "track"):
         if not isinstance(d.get(key, ""), str):
             _fail(path, f"{key} must be a string, got {d.get(key)!r}", field)
@@ -238,7 +244,7 @@ def validate_header(path: str | PathLike[str] | None, header: Any) -> StreamHead
         _fail(p, f"unsupported format version {version!r} (this inertia reads 1 to {FORMAT_VERSION})", "version")
     _check_keys(p, header, _HEADER_KEYS, "header")
     rate = header["rate"]
-    if rate is not None and not (_is_number(rate) and math.isfinite(rate) and rate > 0):
+    if rate is not None and not (_is_number(rate) and rate > 0):
         _fail(p, f"rate must be null or a positive number of Hz, got {rate!r}", "rate")
     channels = header["channels"]
     if not isinstance(channels, dict):
