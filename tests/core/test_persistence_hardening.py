@@ -108,11 +108,17 @@ def test_foreign_npz_files_are_refused_naming_the_file(tmp_path, make, words):
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".parquet"])
-def test_missing_file_and_folder_are_refused(tmp_path, suffix):
+def test_missing_file_folder_fifo_and_device_are_refused_without_blocking(tmp_path, suffix):
     _refused(tmp_path / f"none{suffix}", "no such file")
     d = tmp_path / f"dir{suffix}"
     d.mkdir()
-    _refused(d)
+    _refused(d, "it is a directory")
+    fifo = tmp_path / f"fifo{suffix}"
+    os.mkfifo(fifo)  # opening it for reading would block until a writer comes
+    _refused(fifo, "not a regular file")
+    dev = tmp_path / f"random{suffix}"
+    dev.symlink_to("/dev/urandom")  # would never end
+    _refused(dev, "not a regular file")
 
 
 # ---- class: what a file declares is bounded and checked before any data is read ---------------------------------

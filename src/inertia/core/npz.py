@@ -24,6 +24,7 @@ import io
 import json
 import math
 import os
+import stat
 import struct
 import warnings
 import zipfile
@@ -49,7 +50,9 @@ __all__ = [
     "ChannelSpec",
     "StreamHeader",
     "build_stream",
+    "check_time",
     "memory_limit",
+    "check_regular_file",
     "read",
     "stream_header",
     "validate_header",
@@ -468,15 +471,32 @@ def _check_members(path: Path, header: StreamHeader, members: Mapping[str, _Memb
                     f"{memory_limit()} bytes: refused before reading", "time")
 
 
+def check_regular_file(path: str | PathLike[str]) -> Path:
+    """``path`` if it is a regular file; else a FileFormatError before it is opened.
+
+    A missing path, a folder, a FIFO or a device (which would block or never end) is refused.
+    """
+    p = Path(path)
+    try:
+        mode = p.stat().st_mode
+    except FileNotFoundError:
+        _fail(p, "no such file (cannot read it)")
+    except OSError as exc:
+        _fail(p, f"cannot read the file: {exc.strerror or exc}")
+    if stat.S_ISDIR(mode):
+        _fail(p, "cannot read the file: it is a directory")
+    if not stat.S_ISREG(mode):
+        _fail(p, "not a regular file (a FIFO, device or socket): refused, it could block or never end")
+    return p
+
+
 def read(path: str | PathLike[str]) -> SensorStream:
     """Read a stream written by :func:`write`; validated before any data is read (see the module docstring)."""
-    path = Path(path)
+    path = check_regular_file(path)
     try:
         zf = zipfile.ZipFile(path)
     except FileNotFoundError:
         _fail(path, "no such file (cannot read it)")
-    except IsADirectoryError:
-        _fail(path, "cannot read the file: it is a directory")
     except _ZIP_ERRORS as exc:
         _fail(path, f"not an inertia stream file: not a readable .npz (zip) archive ({type(exc).__name__}: {exc})")
     with _damage(path, None), zf:

@@ -131,13 +131,11 @@ def _check_schema(path: Path, pa: Any, schema: Any, header: npz.StreamHeader, n_
 def read(path: str | PathLike[str]) -> SensorStream:
     """Read a stream written by :func:`write`; validated before any data is converted (see the module docstring)."""
     pa, pq = _pyarrow()
-    path = Path(path)
+    path = npz.check_regular_file(path)
     try:
         pf = pq.ParquetFile(path, page_checksum_verification=True)
     except FileNotFoundError:
         _fail(path, "no such file (cannot read it)")
-    except IsADirectoryError:
-        _fail(path, "cannot read the file: it is a directory")
     except Exception as exc:  # pyarrow raises several unrelated types for a corrupt file
         _fail(path, f"not a readable Parquet file: {exc}")
     try:
