@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import pytest
+from filelock import FileLock
 
 from inertia.core.errors import FetchError
 from inertia.datasets.fetch import FETCH_RECORD, fetch, resolve_urls
@@ -33,6 +34,11 @@ def home(tmp_path, monkeypatch):
     h = tmp_path / "home"
     h.mkdir()
     return h
+
+
+def _downloads(home: Path) -> list[str]:
+    """What the downloads folder holds besides the lock files (which filelock keeps, unlocked, on purpose)."""
+    return sorted(p.name for p in (home / ".inertia-downloads").iterdir() if not p.name.endswith(".lock"))
 
 
 def _no_leftovers(home: Path, name: str) -> None:
@@ -70,7 +76,7 @@ def test_full_download_lays_out_dsads(server, home):
     assert [p.phase for p in seen][-1] == "done"
     assert {"verify", "extract"} <= {p.phase for p in seen}
     # no download or temporary folder left behind
-    assert list((home / ".inertia-downloads").iterdir()) == []
+    assert _downloads(home) == []
     _no_leftovers(home, "dsads")
     rep = verify("dsads", home)
     assert rep["dsads"].manifest.status == "ok" and rep["dsads"].laid_out_from.startswith("fetched")
@@ -145,7 +151,7 @@ def test_sha_mismatch_raises_and_leaves_no_dataset(server, home):
     with pytest.raises(FetchError, match="sha256"):
         fetch("dsads", home, base_url=server.base_url, sha256="0" * 64)
     assert not (home / "dsads").exists()
-    assert list((home / ".inertia-downloads").iterdir()) == []
+    assert _downloads(home) == []
     assert not (home / FETCH_RECORD).exists()  # nothing recorded from a bad download
 
 
@@ -261,7 +267,7 @@ def test_http_error_and_not_a_zip(server, home):
     with pytest.raises(FetchError, match="not a zip"):
         fetch("dsads", home, base_url=server.base_url)
     assert not (home / "dsads").exists()
-    assert list((home / ".inertia-downloads").iterdir()) == []  # a bad archive is not kept for reuse
+    assert _downloads(home) == []  # a bad archive is not kept for reuse
 
 
 def test_wrong_archive_without_the_layout(server, home):
@@ -318,7 +324,8 @@ def test_interrupted_extraction_leaves_nothing(server, home, monkeypatch):
         fetch("dsads", home, base_url=server.base_url)
     assert not (home / "dsads").exists()
     _no_leftovers(home, "dsads")
-    assert not (home / ".inertia-downloads" / "dsads.lock").exists()
+    with FileLock(home / ".inertia-downloads" / "dsads.lock", timeout=0):  # released
+        pass
 
 
 def test_keep_archive_is_reused(server, home):

@@ -1,4 +1,5 @@
-"""What each dataset folder holds: its items (one recording, trial, segment or motion each) and its counts.
+"""What each dataset folder holds: its items (one recording, trial, segment or motion each), its counts, and the
+bounds of what it can plausibly hold (:func:`bounds`, which a fetch enforces before writing anything).
 
 Pure file-system work: nothing here opens a recording with a reader, so listing and counting work before (and
 without) the readers of :mod:`inertia.io`. :mod:`inertia.datasets.loaders` turns an :class:`Item` into a stream.
@@ -13,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Item", "bvh_frame_count", "count_items", "count_lines", "list_items"]
+__all__ = ["BOUNDS", "Bounds", "Item", "bounds", "bvh_frame_count", "count_items", "count_lines", "list_items"]
 
 
 @dataclass(frozen=True)
@@ -312,3 +313,70 @@ def count_items(name: str, root: Path, items: list[Item] | None = None) -> dict[
     if items is None:
         items = list_items(name, root)
     return _LISTERS[name][1](root, items)
+
+
+# ---------------------------------------------------------------------------------------------------- bounds
+_MiB = 1 << 20
+_GiB = 1 << 30
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """What one dataset folder can plausibly hold; a fetch refuses an archive that would lay out more.
+
+    Attributes
+    ----------
+    max_file_bytes : int
+        Largest single file (bytes, uncompressed).
+    max_total_bytes : int
+        All laid-out files together (bytes).
+    max_files : int
+        Number of laid-out files.
+    nested : tuple of str
+        Regular expressions (``re.search`` on the member path as the layout sees it) of the archive members that
+        are archives the layout opens; any other nested archive is never expanded.
+    """
+
+    max_file_bytes: int
+    max_total_bytes: int
+    max_files: int
+    nested: tuple[str, ...] = ()
+
+    @property
+    def max_archive_bytes(self) -> int:
+        """Largest archive (bytes): a download, a nested archive, or the uncompressed sum of all an archive's members
+        (an archive also holds what the layout leaves out: code, processed features, other formats)."""
+        return 4 * self.max_total_bytes
+
+    def opens(self, member: str) -> bool:
+        """Whether ``member`` is a nested archive that the layout opens."""
+        return any(re.search(p, member) for p in self.nested)
+
+
+# A generous multiple (>= 16x) of the largest file known (shared copy, OPPORTUNITY's published .dat sizes) and of
+# the full original's size and file count (the registry's full-original counts); a file or a total beyond these is
+# a zip bomb or the wrong archive, not a plausible release of the dataset.
+BOUNDS: dict[str, Bounds] = {
+    # largest BVH 2.4 MB; 3,077 motions (+ their .json labels); 421,604 frames of 22 joints x 6 channels
+    "bandai-namco-motion": Bounds(64 * _MiB, 4 * _GiB, 20_000,
+                                  nested=(r"(?:^|/)Bandai-Namco-Research-Motiondataset-[12]/data\.zip$",)),
+    # largest .mat 4.1 MB; 39 trials
+    "broad": Bounds(128 * _MiB, 2 * _GiB, 1_000),
+    # every segment 125 rows x 45 columns (about 50 kB); 9,120 segments
+    "dsads": Bounds(4 * _MiB, 2 * _GiB, 50_000),
+    # largest recording 1.9 MB; 122 recordings
+    "hapt": Bounds(64 * _MiB, 2 * _GiB, 2_000),
+    # largest CSV 2.4 MB; 95 CSV files
+    "repoimu": Bounds(64 * _MiB, 2 * _GiB, 2_000),
+    # trainingData.csv 42.7 MB; 2 CSV files
+    "ujiindoorloc": Bounds(1 * _GiB, 2 * _GiB, 100, nested=(r"(?:^|/)UJIndoorLoc\.zip$",)),
+    # the .mat 3.6 MB; 11 files
+    "qmt-fullbody": Bounds(128 * _MiB, 1 * _GiB, 1_000),
+    # largest .dat 72.1 MB (published size); 24 recordings, 0.9 GB in all
+    "opportunity": Bounds(1 * _GiB, 16 * _GiB, 1_000),
+}
+
+
+def bounds(name: str) -> Bounds:
+    """The :class:`Bounds` of dataset ``name`` (a ``KeyError`` for a name the registry does not know)."""
+    return BOUNDS[name]
