@@ -3,6 +3,7 @@ builders of small archives in the formats of the public originals (UCI zips, Git
 
 from __future__ import annotations
 
+import email.utils
 import hashlib
 import io
 import socket
@@ -32,19 +33,27 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _http_date(seconds: int) -> str:
+    """An HTTP date ``seconds`` after 2000-01-01 (a Last-Modified that differs when the content does)."""
+    return email.utils.formatdate(946684800 + seconds, usegmt=True)
+
+
 class ArchiveServer:
     """A threaded HTTP server on 127.0.0.1 serving ``files`` (``{name: bytes}``) at ``/<name>``.
 
     Supports ``Range: bytes=N-`` (206 + Content-Range; 416 past the end), ``ETag`` and ``If-Range``.
     ``fail_after[name] = n`` makes the next response for ``name`` send only ``n`` body bytes and drop the
-    connection (one-shot). ``no_range = True`` ignores Range headers (always 200). ``requests`` logs
-    ``(path, headers)`` of every request.
+    connection (one-shot). ``no_range = True`` ignores Range headers (always 200). ``validators``: ``"etag"``
+    (an ETag of the content), ``"last-modified"`` (a Last-Modified of the content), ``"none"`` (neither: Range is
+    still honoured, If-Range never matches) or ``"fixed"`` (the same ETag whatever the content: a lying server).
+    ``requests`` logs ``(path, headers)`` of every request.
     """
 
     def __init__(self) -> None:
         self.files: dict[str, bytes] = {}
         self.fail_after: dict[str, int] = {}
         self.no_range = False
+        self.validators = "etag"
         self.requests: list[tuple[str, dict[str, str]]] = []
         server = self
 
@@ -59,11 +68,14 @@ class ArchiveServer:
                     self.send_error(404)
                     return
                 data = server.files[name]
-                etag = '"' + hashlib.sha256(data).hexdigest()[:16] + '"'
+                digest = hashlib.sha256(data).hexdigest()
+                validator = {"etag": f'"{digest[:16]}"', "fixed": '"v1"', "none": None,
+                             "last-modified": _http_date(int(digest[:12], 16) % 10**9)}[
+                                 server.validators]
                 start = 0
                 rng = self.headers.get("Range")
                 if_range = self.headers.get("If-Range")
-                if rng and not server.no_range and (if_range is None or if_range == etag):
+                if rng and not server.no_range and (if_range is None or if_range == validator):
                     start = int(rng.split("=", 1)[1].split("-", 1)[0])
                     if start >= len(data):
                         self.send_response(416)
@@ -76,7 +88,8 @@ class ArchiveServer:
                 else:
                     self.send_response(200)
                 self.send_header("Content-Length", str(len(data) - start))
-                self.send_header("ETag", etag)
+                if validator is not None:
+                    self.send_header("Last-Modified" if server.validators == "last-modified" else "ETag", validator)
                 self.send_header("Accept-Ranges", "bytes")
                 self.end_headers()
                 body = data[start:]

@@ -16,6 +16,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from inertia.core.atomic import write_text
 from inertia.core.errors import DatasetError
 
 __all__ = [
@@ -83,12 +84,18 @@ def read_manifest(path: str | PathLike[str]) -> dict[str, str]:
 
 
 def write_manifest(root: Path, digests: Mapping[str, str]) -> Path:
-    """Write ``root/MANIFEST.sha256`` for ``{relative path: sha256}`` (sorted by path); return its path."""
+    """Write ``root/MANIFEST.sha256`` for ``{relative path: sha256}`` (sorted by path); return its path.
+
+    Atomic (:func:`inertia.core.atomic.write_text`): a unique temporary file replaces the manifest, so a reader or a
+    concurrent writer never sees half a manifest. Raises :class:`DatasetError` naming the file when it cannot be
+    written (no space left, not writable).
+    """
     lines = [f"{digests[rel]}  ./{rel}\n" for rel in sorted(digests)]
-    target = root / MANIFEST_NAME
-    tmp = root / (MANIFEST_NAME + ".tmp")
-    tmp.write_text("".join(lines), encoding="utf-8")
-    os.replace(tmp, target)
+    target = Path(root) / MANIFEST_NAME
+    try:
+        write_text(target, "".join(lines))
+    except OSError as exc:  # atomic's message names the file and the reason
+        raise DatasetError(exc.strerror or str(exc)) from exc
     return target
 
 
