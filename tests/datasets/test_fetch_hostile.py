@@ -352,9 +352,10 @@ def test_unmapped_nested_archive_is_never_opened(server, home):
 def test_nested_archives_the_layout_does_not_name_stay_closed(server, home):
     csv = "WAP001,FLOOR\n100,1\n"
     evil = zip_bytes({"trainingData.csv": "WAP001,FLOOR\n" + "1,1\n" * 50})
-    inner = zip_bytes({"UJIndoorLoc/trainingData.csv": csv, "UJIndoorLoc/validationData.csv": csv,
-                       "UJIndoorLoc/evil.zip": evil})  # a zip inside the zip the layout opens
-    server.files[UJI_FILE] = zip_bytes({"UJIndoorLoc.zip": inner, "other.zip": evil})
+    # listed first, so that if they were opened their trainingData.csv would take the place of the real one
+    inner = zip_bytes({"UJIndoorLoc/evil.zip": evil,  # a zip inside the zip the layout opens
+                       "UJIndoorLoc/trainingData.csv": csv, "UJIndoorLoc/validationData.csv": csv})
+    server.files[UJI_FILE] = zip_bytes({"other.zip": evil, "UJIndoorLoc.zip": inner})
     res = fetch("ujiindoorloc", home, base_url=server.base_url)
     assert (home / "ujiindoorloc" / "trainingData.csv").read_text() == csv
     assert res.counts == {"training_rows": 1, "validation_rows": 1}
