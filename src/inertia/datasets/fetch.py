@@ -475,34 +475,37 @@ def _plan(zf: zipfile.ZipFile, label: str, dataset: str, source: Source, limits:
     if strip_top:
         tops = {n.split("/", 1)[0] for n in names}
         if len(tops) != 1 or any("/" not in n for n in names):
-            raise FetchError(f"{label}: a GitHub repository archive has one top folder "
+            raise FetchError(f"{dataset}: {label}: a GitHub repository archive has one top folder "
                              f"'<repo>-<commit>/'; found {sorted(tops)[:5]}")
         names = [n.split("/", 1)[1] for n in names]
     declared = sum(i.file_size for i in infos)
     if declared > limits.max_archive_bytes:
-        raise FetchError(f"{label}: its {len(infos)} members hold {declared} bytes uncompressed; an archive of "
-                         f"{dataset} holds at most {limits.max_archive_bytes} (inertia.datasets.layout.BOUNDS): a zip "
-                         "bomb or the wrong archive; nothing was written")
+        raise FetchError(f"{dataset}: {label}: its {len(infos)} members hold {declared} bytes uncompressed; an "
+                         f"archive of {dataset} holds at most {limits.max_archive_bytes} "
+                         "(inertia.datasets.layout.BOUNDS): a zip bomb or the wrong archive; nothing was written")
     entries: list[_Entry] = []
     for info, name in zip(infos, names, strict=True):
         member = prefix + name
         target = source.map(member)
         e = _Entry(info, name, member, "check")
         if target is not None:
-            target = _safe_target(target, member)
+            try:
+                target = _safe_target(target, member)
+            except FetchError as exc:
+                raise FetchError(f"{dataset}: {label}: {exc}; nothing was written") from None
             if target in out.planned:
                 out.duplicates.append(member)
             else:
                 e.action, e.target = "extract", target
                 why = _refusal(dataset, label, e, limits.max_file_bytes, repr(target))
                 if why:
-                    raise FetchError(f"{label}: {why}; nothing was written")
+                    raise FetchError(f"{dataset}: {label}: {why}; nothing was written")
                 out.planned.add(target)
         elif name.lower().endswith(".zip") and depth < 2 and limits.opens(member):
             e.action = "open"
             why = _refusal(dataset, label, e, limits.max_archive_bytes, "a nested archive")
             if why:
-                raise FetchError(f"{label}: {why}; nothing was written")
+                raise FetchError(f"{dataset}: {label}: {why}; nothing was written")
         elif name.lower().endswith(".zip"):
             out.unopened.append(member)
         if e.action == "check" and (info.compress_type not in _LAID_OUT_METHODS or info.flag_bits & 0x1):
@@ -518,17 +521,18 @@ def _check_budget(plans: Sequence[_Plan], dataset: str, limits: Bounds, out: _Ex
     n_files = out.planned_files + sum(p.n_files for p in plans)
     n_bytes = out.planned_bytes + sum(p.out_bytes for p in plans)
     if n_files > limits.max_files:
-        raise FetchError(f"{label}: would lay out {n_files} files; {dataset} holds at most {limits.max_files} "
-                         "(inertia.datasets.layout.BOUNDS): the wrong archive? Nothing was written")
+        raise FetchError(f"{dataset}: {label}: would lay out {n_files} files; {dataset} holds at most "
+                         f"{limits.max_files} (inertia.datasets.layout.BOUNDS): the wrong archive? Nothing was written")
     if n_bytes > limits.max_total_bytes:
-        raise FetchError(f"{label}: would lay out {n_bytes} bytes; {dataset} holds at most {limits.max_total_bytes} "
-                         "(inertia.datasets.layout.BOUNDS): a zip bomb or the wrong archive; nothing was written")
+        raise FetchError(f"{dataset}: {label}: would lay out {n_bytes} bytes; {dataset} holds at most "
+                         f"{limits.max_total_bytes} (inertia.datasets.layout.BOUNDS): a zip bomb or the wrong archive; "
+                         "nothing was written")
     need = sum(p.out_bytes + p.scratch_bytes for p in plans)
     free = shutil.disk_usage(where).free
     if need + _DISK_MARGIN > free:
-        raise FetchError(f"{label}: laying it out needs {need} bytes (+ {_DISK_MARGIN} kept spare) on the device of "
-                         f"{where}, only {free} are free; free some space (or fetch into another data home) and "
-                         "fetch again; nothing was written")
+        raise FetchError(f"{dataset}: {label}: laying it out needs {need} bytes (+ {_DISK_MARGIN} kept spare) on the "
+                         f"device of {where}, only {free} are free; free some space (or fetch into another data home) "
+                         "and fetch again; nothing was written")
     out.planned_files = n_files
     out.planned_bytes = n_bytes
 
