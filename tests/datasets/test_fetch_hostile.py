@@ -24,6 +24,7 @@ import sys
 import threading
 import time
 import zipfile
+import zlib
 from pathlib import Path
 
 import pytest
@@ -443,21 +444,23 @@ def _stored(members: dict[str, bytes]) -> bytes:
     return buf.getvalue()
 
 
-@pytest.mark.parametrize(("build", "member"), [
-    (zip_bytes, "data/a01/p2/s01.txt"),  # deflated: zlib.error or a bad CRC
-    (_stored, "data/a09/p1/s02.txt"),  # stored: a bad CRC
-    (zip_bytes, "extra/notes.txt"),  # a member the layout leaves out: every member is checked
+@pytest.mark.parametrize(("build", "member", "at", "cause"), [
+    (zip_bytes, "data/a01/p2/s01.txt", 0.3, zlib.error),  # deflated: a corrupt stream
+    (zip_bytes, "data/a01/p2/s01.txt", 0.6, zipfile.BadZipFile),  # deflated: inflates, to the wrong bytes
+    (_stored, "data/a09/p1/s02.txt", 0.3, zipfile.BadZipFile),  # stored: a bad CRC
+    (zip_bytes, "extra/notes.txt", 0.3, Exception),  # a member the layout leaves out: every member is checked
 ])
-def test_damaged_member_is_a_fetch_error_and_the_dataset_is_left_as_it_was(server, home, build, member):
+def test_damaged_member_is_a_fetch_error_and_the_dataset_is_left_as_it_was(server, home, build, member, at, cause):
     good = build(_dsads_members())
     server.files[DSADS_FILE] = good
     fetch("dsads", home, base_url=server.base_url)
     before = tree_files(home / "dsads")
     (home / FETCH_RECORD).unlink()
-    server.files[DSADS_FILE] = _corrupt(good, member, at=0.3)
+    server.files[DSADS_FILE] = _corrupt(good, member, at=at)
     with pytest.raises(FetchError, match=rf"{DSADS_RE}: member '{member}' is damaged") as ei:
         fetch("dsads", home, base_url=server.base_url)
     assert "the download" in str(ei.value) and "removed" in str(ei.value)
+    assert isinstance(ei.value.__cause__.__cause__, cause)  # what zipfile raised, turned into a FetchError
     assert tree_files(home / "dsads") == before
     assert _downloads(home) == [] and not (home / FETCH_RECORD).exists()
     _nothing_half_done(home)

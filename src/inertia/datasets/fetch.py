@@ -756,7 +756,12 @@ def fetch(name: str, home: str | PathLike[str] | None = None, *,
     busy = (f"another fetch of {name} into {root} is running (it holds {lock_path}); wait for it to finish, or "
             "give lock_timeout=SECONDS to wait for it")
     with _lock(lock_path, busy, lock_timeout):
-        recovered = _recover(root, name)
+        try:
+            recovered = _recover(root, name)
+        except OSError as exc:
+            raise FetchError(f"{name}: cannot clean up after an interrupted fetch in {root} "
+                             f"({exc.strerror or exc}: {exc.filename}); remove its .inertia-tmp-{name}-* / "
+                             f".inertia-old-{name}-* folders by hand") from exc
         if recovered and not reference and (final / MANIFEST_NAME).is_file() and reference_manifest is None:
             reference = read_manifest(final / MANIFEST_NAME)
         records = _read_json(record_path)
