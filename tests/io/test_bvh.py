@@ -125,7 +125,7 @@ def test_can_read(tmp_path):
         (lambda t: t.replace("1 90 0 10 0 0 5 0 0 0 0 0 0 0 30", "1 90 0 10 0 0 5 0 0 0 0 0 0 0 30 7"), 34,
          "frame 2", "has 16 values"),
         (lambda t: t.replace("0 0 0 30", "0 0 abc 30"), 34, "LeftUpLeg.Xrotation", "non-numeric value 'abc'"),
-        (lambda t: t.replace("Frames: 3", "Frames: 5"), 35, "Frames", "truncated file"),
+        (lambda t: t.replace("Frames: 3", "Frames: 5"), 31, "Frames", "Frames: 5 but only 3 line"),
         (lambda t: t.replace("Frames: 3", "Frames: 2"), 35, "Frames", "more frame lines"),
         (lambda t: t.replace("Frames: 3", "Frames: three"), 31, "Frames", "must be an integer"),
         (lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 0"), 32, "Frame Time", "positive"),

@@ -27,6 +27,7 @@ from inertia.body import kinematics as kin
 from inertia.body.motion import Motion
 from inertia.body.skeleton import Y_UP_TO_Z_UP
 from inertia.core import rotations as rot
+from inertia.core.atomic import check_writable, write_text
 from inertia.core.errors import ValidationError
 
 __all__ = ["bvh_text", "write_bvh"]
@@ -58,6 +59,24 @@ def _layout(motion: Motion, rotation_order: str | None) -> list[tuple[str, ...]]
     return out
 
 
+def _emit_hierarchy(lines: list[str], names: tuple[str, ...], children: tuple[tuple[int, ...], ...],
+                    layout: list[tuple[str, ...]], offsets: list[str], ends: list[str | None]) -> None:
+    """Append the ``ROOT`` block to ``lines``, depth first with an explicit stack (any depth, no recursion)."""
+    stack: list[tuple[int, int, bool]] = [(0, 0, False)]  # (segment, depth, closing?)
+    while stack:
+        j, depth, closing = stack.pop()
+        ind = "  " * depth
+        if closing:
+            if not children[j] and ends[j] is not None:
+                lines += [f"{ind}  End Site", f"{ind}  {{", f"{ind}    OFFSET {ends[j]}", f"{ind}  }}"]
+            lines.append(f"{ind}}}")
+            continue
+        lines += [f"{ind}{'ROOT' if j == 0 else 'JOINT'} {names[j]}", f"{ind}{{", f"{ind}  OFFSET {offsets[j]}",
+                  f"{ind}  CHANNELS {len(layout[j])} {' '.join(layout[j])}"]
+        stack.append((j, depth, True))
+        stack.extend((c, depth + 1, False) for c in reversed(children[j]))
+
+
 def bvh_text(motion: Motion, *, scale: float = 0.01, rotation_order: str | None = None, precision: int = 10) -> str:
     """The BVH file content for ``motion`` (see the module docstring)."""
     skel = motion.skeleton
@@ -79,25 +98,9 @@ def bvh_text(motion: Motion, *, scale: float = 0.01, rotation_order: str | None 
 
     offsets = skel.offsets @ to_file.T
     ends = skel.end_offsets @ to_file.T
-    children = [list(np.flatnonzero(skel.parents == j)) for j in range(skel.n_segments)]
     lines: list[str] = ["HIERARCHY"]
-
-    def emit(j: int, depth: int) -> None:
-        ind = "  " * depth
-        lines.append(f"{ind}{'ROOT' if j == 0 else 'JOINT'} {skel.names[j]}")
-        lines.append(f"{ind}{{")
-        lines.append(f"{ind}  OFFSET {' '.join(num(v) for v in offsets[j])}")
-        lines.append(f"{ind}  CHANNELS {len(layout[j])} {' '.join(layout[j])}")
-        for c in children[j]:
-            emit(int(c), depth + 1)
-        if not children[j] and np.all(np.isfinite(ends[j])):
-            lines.append(f"{ind}  End Site")
-            lines.append(f"{ind}  {{")
-            lines.append(f"{ind}    OFFSET {' '.join(num(v) for v in ends[j])}")
-            lines.append(f"{ind}  }}")
-        lines.append(f"{ind}}}")
-
-    emit(0, 0)
+    _emit_hierarchy(lines, skel.names, skel.child_lists, layout, [" ".join(num(v) for v in o) for o in offsets],
+                    [" ".join(num(v) for v in e) if np.all(np.isfinite(e)) else None for e in ends])
     n_f = motion.n_frames
     lines += ["MOTION", f"Frames: {n_f}", f"Frame Time: {num(1.0 / motion.rate)}"]
 
@@ -140,7 +143,10 @@ def write_bvh(
     precision: int = 10,
 ) -> Path:
     """Write ``motion`` to ``path`` as BVH; returns the path. ``rotation_order`` (e.g. ``"ZXY"``) forces one
-    Euler order for every joint instead of the source layout. See the module docstring."""
-    path = Path(path)
-    path.write_text(bvh_text(motion, scale=scale, rotation_order=rotation_order, precision=precision))
-    return path
+    Euler order for every joint instead of the source layout. See the module docstring.
+
+    The file is written atomically (:func:`inertia.core.atomic.write_text`): a reader never sees a partial file,
+    and an existing ``path`` is kept intact when anything fails. A missing or unwritable folder raises
+    :class:`ValidationError` before the work starts."""
+    path = check_writable(path, what="BVH output")
+    return write_text(path, bvh_text(motion, scale=scale, rotation_order=rotation_order, precision=precision))

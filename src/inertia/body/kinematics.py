@@ -5,8 +5,8 @@ Shapes: time first. Orientations are ``(n_frames, n_segments, 4)`` segment-to-wo
 
 - :func:`forward_kinematics`: from *global* segment orientations and a skeleton to segment-origin positions.
   With global orientations known, each segment's origin is its parent's origin plus the parent's orientation
-  applied to its offset, so all positions are one batched rotation of all offsets followed by one matrix product
-  with the skeleton's ancestor matrix: no Python loop over frames or segments.
+  applied to its offset: one batched rotation of all offsets, then a sum down the tree one depth level at a time
+  (vectorised over frames and the segments of a level; time and memory linear in frames x segments).
 - :func:`local_to_global` / :func:`global_to_local`: joint-local rotations (BVH channels) <-> segment-to-world
   orientations (a loop over the tree's depth levels, vectorised over frames and all segments of a level).
 - :func:`split_pose` / :func:`join_pose`: absolute orientation ``q~`` of a reference segment (pelvis by default) and
@@ -152,15 +152,13 @@ def forward_kinematics(
         if tr.shape != (n_f, skeleton.n_segments, 3):
             raise ValidationError(f"translations must have shape ({n_f}, {skeleton.n_segments}, 3), got {tr.shape}")
         t = tr[:, 1:]
-    w = np.zeros((n_f, skeleton.n_segments, 3))
-    w[:, 1:] = rot.rotate(q[:, par[1:]], t)
-    bad = None
-    if not np.isfinite(w.sum()):  # keep NaN to the affected subtree (0 * NaN would spread it over the frame)
-        bad = ~np.isfinite(w).all(axis=2)
-        w = np.where(bad[..., None], 0.0, w)
-    rel = np.matmul(skeleton.ancestor_matrix, w)  # (S, S) @ (F, S, 3): positions relative to the root
-    if bad is not None:
-        rel[(bad.astype(np.float64) @ skeleton.ancestor_matrix.T) > 0] = np.nan
+    rel = np.zeros((n_f, skeleton.n_segments, 3))
+    rel[:, 1:] = rot.rotate(q[:, par[1:]], t)  # each bone in the world frame
+    bad = ~np.isfinite(rel).all(axis=2)
+    if bad.any():  # a non-finite bone makes its whole position NaN, then its subtree's (never filled)
+        rel[bad] = np.nan
+    for idx in skeleton.levels[2:]:  # level 1 hangs on the root (at 0); parents are summed before children
+        rel[:, idx] += rel[:, par[idx]]
     if anchor is not None:
         a = skeleton.index(anchor)
         if a != 0:

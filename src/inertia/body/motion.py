@@ -238,10 +238,9 @@ class Motion:
         quirks: list[str] = []
         n_f, n_j = data.n_frames, data.n_joints
         src = data.metadata.get("source")
-        for j in range(n_j):
-            if not np.all(np.isfinite(data.offsets[j])):
-                raise FileFormatError(src, f"OFFSET of joint {data.joints[j]} is not finite: {data.offsets[j]}",
-                                      field=f"{data.joints[j]}.OFFSET")
+        for j in np.flatnonzero(~np.all(np.isfinite(data.offsets), axis=1))[:1]:
+            raise FileFormatError(src, f"OFFSET of joint {data.joints[j]} is not finite: {data.offsets[j]}",
+                                  field=f"{data.joints[j]}.OFFSET")
         for j, e in data.end_sites.items():
             if not np.all(np.isfinite(e)):
                 raise FileFormatError(src, f"End Site OFFSET of joint {data.joints[j]} is not finite: {e}",
@@ -276,7 +275,9 @@ class Motion:
             aliases = body_model_map(data.joints, required=(), parents=data.parents)
         except ValidationError:  # pragma: no cover - required=() never raises
             aliases = {}
-        leaves = [i for i in range(n_j) if not np.any(data.parents == i)]
+        has_child = np.zeros(n_j, dtype=bool)
+        has_child[data.parents[1:]] = True
+        leaves = [int(i) for i in np.flatnonzero(~has_child)]
         missing_end = [data.joints[i] for i in leaves if i not in data.end_sites]
         if missing_end:
             quirks.append(f"leaf joint(s) without End Site {missing_end}: their segment end point is NaN "

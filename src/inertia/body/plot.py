@@ -8,6 +8,8 @@ with a known end point (``Skeleton.end_offsets``) get that last bone when orient
 
 The library never shows windows and touches no pyplot state: figures are ``matplotlib.figure.Figure`` objects
 (returned, or saved to files), so this works headless and in any session; pass ``ax=`` to draw into your own axes.
+Every file written here (:func:`save_figure`, :func:`animate`, :func:`render_demo`) is written atomically through
+:mod:`inertia.core.atomic`: a complete file or the previous one, never a partial image.
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.body.skeleton import Skeleton
+from inertia.core.atomic import atomic_path, check_writable
 from inertia.core.errors import ValidationError
 
-__all__ = ["TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "plot_pose", "plot_poses", "render_demo"]
+__all__ = ["TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "plot_pose", "plot_poses", "render_demo", "save_figure"]
 
 TRUTH_COLOR = "red"
 ESTIMATE_COLOR = "green"
@@ -138,6 +141,33 @@ def plot_poses(
     return fig
 
 
+def save_figure(fig: Any, path: str | PathLike[str], *, dpi: float = 100, **kwargs: Any) -> Path:
+    """Save a matplotlib ``fig`` to ``path`` atomically; the format is the suffix's (``.png``, ``.svg``, ``.pdf``).
+
+    ``dpi`` (dots per inch) and ``kwargs`` go to ``Figure.savefig``. Raises :class:`ValidationError` for a missing
+    or unwritable folder or a suffix matplotlib cannot write. Returns the path."""
+    path = check_writable(path, what="figure")
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in fig.canvas.get_supported_filetypes():
+        raise ValidationError(f"cannot save a figure as {path.name!r}: use one of "
+                              f"{', '.join(sorted(fig.canvas.get_supported_filetypes()))}")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=dpi, **kwargs)
+    return path
+
+
+def _gif_writer(fps: float) -> Any:
+    """Pillow's GIF writer, told the format: the atomic temporary name ends in ``.tmp``, not ``.gif``."""
+    from matplotlib import animation
+
+    class _GifWriter(animation.PillowWriter):
+        def finish(self) -> None:
+            self._frames[0].save(self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
+                                 duration=int(1000 / self.fps), loop=0)
+
+    return _GifWriter(fps=fps)
+
+
 def animate(
     skeleton: Skeleton,
     positions: ArrayLike,
@@ -168,9 +198,9 @@ def animate(
     if suffix == ".mp4":
         if shutil.which("ffmpeg") is None:
             raise ValidationError("MP4 needs ffmpeg on the PATH, which is not installed here; write a .gif instead")
-        writer: Any = animation.FFMpegWriter(fps=fps or rate / stride)
+        writer: Any = animation.FFMpegWriter(fps=fps or rate / stride, extra_args=["-f", "mp4"])
     elif suffix == ".gif":
-        writer = animation.PillowWriter(fps=fps or rate / stride)
+        writer = _gif_writer(fps or rate / stride)
     else:
         raise ValidationError(f"animation path must end in .gif or .mp4, got {path.name!r}")
     frames = range(0, p.shape[0], max(1, int(stride)))
@@ -201,7 +231,9 @@ def animate(
         return arts
 
     anim = animation.FuncAnimation(fig, draw, frames=list(frames), blit=False)
-    anim.save(str(path), writer=writer, dpi=dpi)
+    check_writable(path, what="animation")
+    with atomic_path(path) as tmp:
+        anim.save(str(tmp), writer=writer, dpi=dpi)
     return path
 
 
@@ -221,7 +253,7 @@ def render_demo(out_dir: str | PathLike[str]) -> dict[str, Path]:
     paths: dict[str, Path] = {}
     fig = plot_pose(sk, m.positions[k], title="body model (synthetic walk), frame 8", label="pose")
     paths["pose"] = out / "body_pose.png"
-    fig.savefig(paths["pose"], dpi=100)
+    save_figure(fig, paths["pose"], dpi=100)
     # an "estimate": the same pose with the forearms and shanks rotated by 15 deg about y (a plausible error)
     q = m.orientations[k : k + 1].copy()
     err = rot.from_axis_angle(np.array([0.0, 1.0, 0.0]), np.deg2rad(15.0))
@@ -230,7 +262,7 @@ def render_demo(out_dir: str | PathLike[str]) -> dict[str, Path]:
     est = kin.forward_kinematics(sk, q, m.positions[k, 0])[0]
     fig = plot_poses(sk, m.positions[k], est, title="ground truth (red) vs estimate (green)")
     paths["compare"] = out / "body_compare.png"
-    fig.savefig(paths["compare"], dpi=100)
+    save_figure(fig, paths["compare"], dpi=100)
     paths["animation"] = animate(sk, m.positions, out / "body_walk.gif", rate=m.rate, stride=3)
     if shutil.which("ffmpeg") is not None:
         paths["animation_mp4"] = animate(sk, m.positions, out / "body_walk.mp4", rate=m.rate, stride=3)

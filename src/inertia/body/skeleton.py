@@ -11,6 +11,7 @@ world and segment frames are Z up (``docs/conventions.md``).
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -25,6 +26,8 @@ __all__ = ["Skeleton", "Y_UP_TO_Z_UP"]
 
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 """Rotation matrix of +90 deg about x: maps BVH/Y-up coordinates ``(x, y, z)`` to Z-up ``(x, -z, y)``."""
+
+_MAX_DENSE_SEGMENTS = 8192
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +55,7 @@ class Skeleton:
     aliases: Mapping[str, str] = field(default_factory=dict)
     bvh_channels: tuple[tuple[str, ...], ...] | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    _index: dict[str, int] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         names = tuple(str(n) for n in self.names)
@@ -60,8 +64,9 @@ class Skeleton:
         n = len(names)
         if n == 0:
             raise ValidationError("a skeleton needs at least one segment")
-        if len(set(names)) != n:
-            dup = sorted({x for x in names if names.count(x) > 1})
+        index = {nm: i for i, nm in enumerate(names)}
+        if len(index) != n:
+            dup = sorted(x for x, k in Counter(names).items() if k > 1)
             raise ValidationError(f"segment names must be unique, repeated: {dup}")
         if parents.shape != (n,):
             raise ValidationError(f"parents must have shape ({n},), got {parents.shape}")
@@ -88,6 +93,7 @@ class Skeleton:
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "aliases", dict(self.aliases))
+        object.__setattr__(self, "_index", index)
 
     # --- structure ---
     @property
@@ -109,32 +115,52 @@ class Skeleton:
     @cached_property
     def depth(self) -> NDArray[np.int64]:
         """Number of edges from the root, ``(n_segments,)``."""
-        d = np.zeros(self.n_segments, dtype=np.int64)
-        for i in range(1, self.n_segments):
-            d[i] = d[self.parents[i]] + 1
-        d.setflags(write=False)
-        return d
+        par = self.parents.tolist()
+        d = [0] * self.n_segments
+        for i in range(1, self.n_segments):  # parents precede children: one pass
+            d[i] = d[par[i]] + 1
+        out = np.array(d, dtype=np.int64)
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def levels(self) -> tuple[NDArray[np.int64], ...]:
-        """Segment indices grouped by depth (level 0 = root), for level-by-level vectorised traversal."""
-        return tuple(np.flatnonzero(self.depth == k) for k in range(int(self.depth.max()) + 1))
+        """Segment indices grouped by depth (level 0 = root), for level-by-level vectorised traversal.
+
+        Built in ``O(n_segments)`` (one stable sort), however deep or wide the tree."""
+        order = np.argsort(self.depth, kind="stable")
+        counts = np.bincount(self.depth)
+        return tuple(np.split(order, np.cumsum(counts)[:-1]))
+
+    @cached_property
+    def child_lists(self) -> tuple[tuple[int, ...], ...]:
+        """Children of every segment in index order, ``child_lists[i]`` (built once, ``O(n_segments)``)."""
+        out: list[list[int]] = [[] for _ in range(self.n_segments)]
+        for i, pa in enumerate(self.parents.tolist()[1:], start=1):
+            out[pa].append(i)
+        return tuple(tuple(c) for c in out)
 
     @cached_property
     def ancestor_matrix(self) -> NDArray[np.float64]:
         """``A[i, k] = 1`` when segment ``k`` is ``i`` or one of its ancestors, the root excluded: the sum over
-        ``k`` of ``A[i, k] * (world offset of k)`` is the position of ``i`` relative to the root."""
+        ``k`` of ``A[i, k] * (world offset of k)`` is the position of ``i`` relative to the root.
+
+        Dense ``(n_segments, n_segments)``: ``8 n^2`` bytes, built on first use only. Nothing in inertia needs it
+        (forward kinematics walks :attr:`levels`, linear in the segments); it is kept for callers that want the
+        matrix itself, and refused above 8,192 segments (512 MiB) with a :class:`ValidationError`."""
         n = self.n_segments
+        if n > _MAX_DENSE_SEGMENTS:
+            raise ValidationError(f"ancestor_matrix of {n} segments would need {8 * n * n / 2**30:.1f} GiB; it is "
+                                  f"built for at most {_MAX_DENSE_SEGMENTS} segments (walk Skeleton.levels instead)")
         a = np.zeros((n, n))
-        for i in range(1, n):
-            a[i] = a[self.parents[i]]
-            a[i, i] = 1.0
+        for idx in self.levels[1:]:
+            a[idx] = a[self.parents[idx]]
+            a[idx, idx] = 1.0
         a.setflags(write=False)
         return a
 
     def children(self, segment: str | int) -> tuple[int, ...]:
-        i = self.index(segment)
-        return tuple(int(c) for c in np.flatnonzero(self.parents == i))
+        return self.child_lists[self.index(segment)]
 
     def is_leaf(self, segment: str | int) -> bool:
         return len(self.children(segment)) == 0
@@ -146,10 +172,11 @@ class Skeleton:
             if not -self.n_segments <= i < self.n_segments:
                 raise ValidationError(f"segment index {i} out of range for {self.n_segments} segments")
             return i % self.n_segments
-        if name in self.names:
-            return self.names.index(name)
+        index = self._index
+        if name in index:
+            return index[name]
         if name in self.aliases:
-            return self.names.index(self.aliases[name])
+            return index[self.aliases[name]]
         raise ValidationError(
             f"no segment {name!r}; segments: {', '.join(self.names)}"
             + (f"; body-model names: {', '.join(self.aliases)}" if self.aliases else ""))
@@ -163,7 +190,10 @@ class Skeleton:
 
     def rest_positions(self) -> NDArray[np.float64]:
         """Segment origins at rest (all orientations identity), root at its offset, m, ``(n_segments, 3)``."""
-        return self.offsets[0] + self.ancestor_matrix @ self.offsets
+        from inertia.body.kinematics import forward_kinematics
+        from inertia.core import rotations as rot
+
+        return forward_kinematics(self, rot.identity((1, self.n_segments)), self.offsets[0])[0]
 
     def with_aliases(self, aliases: Mapping[str, str]) -> Skeleton:
         return Skeleton(self.names, self.parents, self.offsets, self.end_offsets, aliases, self.bvh_channels,

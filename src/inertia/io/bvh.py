@@ -19,17 +19,27 @@ Documented fallbacks
   than inventing one).
 - ``nan`` tokens in the frame block are read as NaN and stay NaN (the body model marks those frames).
 
+Bounds
+------
+Parsing is iterative (any nesting depth) and linear in time and memory in the file's size, i.e. in
+joints x frames (a hierarchy 5,000 deep or 20,000 wide reads in well under a second). The header cannot ask for
+more than the file holds: a ``Frames:`` count above the number of lines after ``Frame Time`` is refused before
+anything is read, and a joint declares at most 6 channels.
+
 Errors
 ------
 Everything else malformed raises :class:`~inertia.core.errors.FileFormatError` with the file, the 1-based line and,
 where it applies, the field (``"Hips.Zrotation"``, ``"CHANNELS"``, ``"Frames"``): truncated hierarchy or frame
-block, a frame line whose value count differs from the hierarchy's channel count, a non-numeric value, an unknown
-channel name, a channel count that disagrees with the names listed, a ``Frames:`` count that disagrees with the
-lines present, duplicate joint names, a non-positive frame time.
+block, a missing ``{`` or an unbalanced ``}``, an ``End Site`` with children or channels, a frame line whose value
+count differs from the hierarchy's channel count, a non-numeric value, an infinite value (``inf``, ``1e999``: refused,
+never kept, unlike ``nan``), a non-finite ``OFFSET``, an unknown channel name, a channel count that disagrees with
+the names listed, a ``Frames:`` count that disagrees with the lines present, duplicate joint names, a non-positive
+frame time.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 from os import PathLike
@@ -133,145 +143,203 @@ def read_bvh(path: str | PathLike[str]) -> BvhData:
 
 
 class _Tokens:
-    """Whitespace tokens of the hierarchy part, each with its 1-based line number."""
+    """Whitespace tokens of the hierarchy part, each with its 1-based line number, split one line at a time
+    (memory stays that of one line, whatever the number of joints)."""
 
     def __init__(self, lines: list[str], path: Path | None) -> None:
-        self.items: list[tuple[str, int]] = []
+        self.lines = lines
         self.path = path
         self.motion_line: int | None = None
-        for ln, line in enumerate(lines, start=1):
-            toks = line.split()
+        self._ln = 0  # 1-based number of the line whose tokens are in _toks
+        self._toks: list[str] = []
+        self._k = 0
+        self._last_token_line = 1
+        self._fill()
+
+    def _fill(self) -> None:
+        """Advance to the next line holding a token (stopping at ``MOTION``)."""
+        while self._k >= len(self._toks) and self.motion_line is None and self._ln < len(self.lines):
+            self._ln += 1
+            toks = self.lines[self._ln - 1].split()
             if toks and toks[0].upper() == "MOTION":
-                self.motion_line = ln
-                break
-            self.items.extend((t, ln) for t in toks)
-        self.pos = 0
-        self.last_line = len(lines)
+                self.motion_line = self._ln
+                self._toks, self._k = [], 0
+                return
+            self._toks, self._k = toks, 0
+
+    @property
+    def last_line(self) -> int:
+        return len(self.lines)
 
     def peek(self) -> str | None:
-        return self.items[self.pos][0] if self.pos < len(self.items) else None
+        return self._toks[self._k] if self._k < len(self._toks) else None
 
     def line(self) -> int:
-        if self.pos < len(self.items):
-            return self.items[self.pos][1]
-        return self.items[-1][1] if self.items else 1
+        return self._ln if self._k < len(self._toks) else self._last_token_line
 
     def next(self, expected: str) -> tuple[str, int]:
-        if self.pos >= len(self.items):
+        if self._k >= len(self._toks):
             where = "before MOTION" if self.motion_line else "(file ends)"
             raise FileFormatError(self.path, f"unexpected end of hierarchy {where}: expected {expected}",
                                   line=self.motion_line or self.last_line)
-        tok = self.items[self.pos]
-        self.pos += 1
-        return tok
+        tok, ln = self._toks[self._k], self._ln
+        self._k += 1
+        self._last_token_line = ln
+        if self._k == len(self._toks):
+            self._fill()
+        return tok, ln
 
-    def expect(self, word: str) -> int:
+    def expect(self, word: str, context: str = "") -> int:
         tok, ln = self.next(repr(word))
         if tok.upper() != word.upper():
-            raise FileFormatError(self.path, f"expected {word!r}, found {tok!r}", line=ln)
+            raise FileFormatError(self.path, f"expected {word!r}{context}, found {tok!r}", line=ln)
         return ln
 
     def number(self, what: str, field_name: str) -> float:
         tok, ln = self.next(what)
         try:
-            return float(tok)
+            v = float(tok)
         except ValueError:
             raise FileFormatError(self.path, f"expected a number for {what}, found {tok!r}", line=ln,
                                   field=field_name) from None
+        if not math.isfinite(v):
+            raise FileFormatError(self.path, f"{what} must be a finite number, found {tok!r}", line=ln,
+                                  field=field_name)
+        return v
+
+
+class _Hierarchy:
+    """The joint tree as it is read: flat lists, parents before children (what :class:`BvhData` holds)."""
+
+    def __init__(self, tk: _Tokens, path: Path | None) -> None:
+        self.tk = tk
+        self.p = path
+        self.joints: list[str] = []
+        self.parents: list[int] = []
+        self.offsets: list[list[float]] = []
+        self.channels: list[tuple[str, ...]] = []
+        self.end_sites: dict[int, NDArray[np.float64]] = {}
+        self.first_line: dict[str, int] = {}  # joint name -> line: O(1) duplicate check
+
+    def offset(self, owner: str) -> list[float]:
+        self.tk.expect("OFFSET", f" after '{{' of {owner}")
+        return [self.tk.number(f"OFFSET {ax} of {owner}", f"{owner}.OFFSET") for ax in "xyz"]
+
+    def open_joint(self, name: str, parent: int, name_line: int) -> int:
+        """Read ``{ OFFSET .. [CHANNELS ..]`` of a new joint; returns its index."""
+        p, tk = self.p, self.tk
+        if name in self.first_line:
+            raise FileFormatError(p, f"duplicate joint name {name!r} (first at line {self.first_line[name]})",
+                                  line=name_line)
+        if name in ("{", "}"):
+            raise FileFormatError(p, f"expected a joint name, found {name!r}", line=name_line)
+        idx = len(self.joints)
+        self.first_line[name] = name_line
+        self.joints.append(name)
+        self.parents.append(parent)
+        tk.expect("{", f" opening joint {name}")
+        self.offsets.append(self.offset(name))
+        self.channels.append(self.channel_list(name) if (tk.peek() or "").upper() == "CHANNELS" else ())
+        return idx
+
+    def channel_list(self, name: str) -> tuple[str, ...]:
+        p, tk = self.p, self.tk
+        tk.expect("CHANNELS")
+        n_tok, n_ln = tk.next("the channel count")
+        try:
+            n = int(n_tok)
+        except ValueError:
+            raise FileFormatError(p, f"channel count of {name} must be an integer, found {n_tok!r}",
+                                  line=n_ln, field="CHANNELS") from None
+        if n < 0 or n > len(CHANNEL_NAMES):
+            raise FileFormatError(p, f"channel count of {name} must be 0..6, found {n}", line=n_ln,
+                                  field="CHANNELS")
+        names: list[str] = []
+        for k in range(n):
+            tok, tln = tk.next(f"channel {k + 1} of {n} of {name}")
+            canon = _CANON.get(tok.lower())
+            if canon is None:
+                raise FileFormatError(
+                    p, f"joint {name} declares {n} channels but {tok!r} is not a channel name "
+                       f"(expected {n} of {', '.join(CHANNEL_NAMES)})", line=tln, field="CHANNELS")
+            if canon in names:
+                raise FileFormatError(p, f"channel {canon} repeated for joint {name}", line=tln, field="CHANNELS")
+            names.append(canon)
+        nxt = tk.peek()
+        if nxt is not None and nxt.lower() in _CANON:
+            raise FileFormatError(p, f"joint {name} declares {n} channels but lists more ({nxt!r})",
+                                  line=tk.line(), field="CHANNELS")
+        return tuple(names)
+
+    def end_site(self, idx: int, ln: int) -> None:
+        p, tk = self.p, self.tk
+        name = self.joints[idx]
+        tk.expect("Site", " after 'End'")
+        if idx in self.end_sites:
+            raise FileFormatError(p, f"joint {name} has more than one End Site", line=ln)
+        tk.expect("{", f" opening the End Site of {name}")
+        self.end_sites[idx] = np.array(self.offset(f"{name}/End Site"))
+        tok, tln = tk.next(f"'}}' closing the End Site of {name}")
+        if tok != "}":
+            what = "children" if tok.upper() in ("JOINT", "END") else "anything but its OFFSET"
+            raise FileFormatError(p, f"the End Site of {name} cannot have {what}: expected '}}', found {tok!r}",
+                                  line=tln)
+
+    def read(self, root: str, root_line: int) -> None:
+        """The whole tree below ``ROOT``, iteratively (an explicit stack: any depth, no recursion)."""
+        tk = self.tk
+        stack = [self.open_joint(root, -1, root_line)]
+        while stack:
+            top = stack[-1]
+            name = self.joints[top]
+            tok, ln = tk.next(f"'JOINT', 'End Site' or '}}' closing joint {name}")
+            up = tok.upper()
+            if up == "}":
+                stack.pop()
+            elif up == "JOINT":
+                child, cln = tk.next("a joint name")
+                stack.append(self.open_joint(child, top, cln))
+            elif up == "END":
+                self.end_site(top, ln)
+            else:
+                raise FileFormatError(self.p, f"unexpected {tok!r} inside joint {name}: expected 'JOINT', "
+                                              "'End Site' or '}'", line=ln)
 
 
 def parse_bvh(text: str, *, path: str | PathLike[str] | None = None) -> BvhData:
-    """Parse BVH ``text`` (the content of a file); ``path`` only names the source in errors and metadata."""
+    """Parse BVH ``text`` (the content of a file); ``path`` only names the source in errors and metadata.
+
+    Time and memory are linear in the file's size (joints x frames); any nesting depth is read. The ``MOTION``
+    header is checked before the frames are read: a ``Frames:`` count larger than the number of lines left in the
+    file is refused at once (naming the ``Frames`` line), so a header cannot make the reader allocate more than
+    the file holds. Frame values must be finite numbers or ``nan`` (a missing value, kept as NaN): ``inf`` (or a
+    literal that overflows to it, ``1e999``) is refused with its line and channel.
+    """
     p = None if path is None else Path(path)
     lines = text.splitlines()
     tk = _Tokens(lines, p)
     if tk.peek() is None:
+        if tk.motion_line is not None:
+            raise FileFormatError(p, "expected 'HIERARCHY' before MOTION", line=tk.motion_line)
         raise FileFormatError(p, "empty file: expected 'HIERARCHY'", line=1)
     tk.expect("HIERARCHY")
-
-    joints: list[str] = []
-    parents: list[int] = []
-    offsets: list[list[float]] = []
-    channels: list[tuple[str, ...]] = []
-    end_sites: dict[int, NDArray[np.float64]] = {}
-    joint_lines: list[int] = []
-
-    def offset(owner: str) -> list[float]:
-        tk.expect("OFFSET")
-        return [tk.number(f"OFFSET {ax} of {owner}", f"{owner}.OFFSET") for ax in "xyz"]
-
-    def block(name: str, parent: int, name_line: int) -> None:
-        if name in joints:
-            raise FileFormatError(p, f"duplicate joint name {name!r} (first at line "
-                                     f"{joint_lines[joints.index(name)]})", line=name_line)
-        idx = len(joints)
-        joints.append(name)
-        parents.append(parent)
-        joint_lines.append(name_line)
-        tk.expect("{")
-        offsets.append(offset(name))
-        chans: tuple[str, ...] = ()
-        if (tk.peek() or "").upper() == "CHANNELS":
-            tk.expect("CHANNELS")
-            n_tok, n_ln = tk.next("the channel count")
-            try:
-                n = int(n_tok)
-            except ValueError:
-                raise FileFormatError(p, f"channel count of {name} must be an integer, found {n_tok!r}",
-                                      line=n_ln, field="CHANNELS") from None
-            if n < 0 or n > 6:
-                raise FileFormatError(p, f"channel count of {name} must be 0..6, found {n}", line=n_ln,
-                                      field="CHANNELS")
-            names = []
-            for k in range(n):
-                tok, tln = tk.next(f"channel {k + 1} of {n} of {name}")
-                canon = _CANON.get(tok.lower())
-                if canon is None:
-                    raise FileFormatError(
-                        p, f"joint {name} declares {n} channels but {tok!r} is not a channel name "
-                           f"(expected {n} of {', '.join(CHANNEL_NAMES)})", line=tln, field="CHANNELS")
-                if canon in names:
-                    raise FileFormatError(p, f"channel {canon} repeated for joint {name}", line=tln,
-                                          field="CHANNELS")
-                names.append(canon)
-            nxt = tk.peek()
-            if nxt is not None and nxt.lower() in _CANON:
-                raise FileFormatError(p, f"joint {name} declares {n} channels but lists more ({nxt!r})",
-                                      line=tk.line(), field="CHANNELS")
-            chans = tuple(names)
-        channels.append(chans)
-        while True:
-            tok, ln = tk.next(f"'JOINT', 'End Site' or '}}' closing joint {name}")
-            up = tok.upper()
-            if up == "}":
-                break
-            if up == "JOINT":
-                child, cln = tk.next("a joint name")
-                block(child, idx, cln)
-            elif up == "END":
-                tk.expect("Site")
-                if idx in end_sites:
-                    raise FileFormatError(p, f"joint {name} has more than one End Site", line=ln)
-                tk.expect("{")
-                end_sites[idx] = np.array(offset(f"{name}/End Site"))
-                tk.expect("}")
-            else:
-                raise FileFormatError(p, f"unexpected {tok!r} inside joint {name}: expected 'JOINT', "
-                                         "'End Site' or '}'", line=ln)
-
+    h = _Hierarchy(tk, p)
     tok, ln = tk.next("'ROOT'")
     if tok.upper() != "ROOT":
         raise FileFormatError(p, f"expected 'ROOT', found {tok!r}", line=ln)
     root, rln = tk.next("the root joint name")
-    block(root, -1, rln)
+    h.read(root, rln)
     extra = tk.peek()
     if extra is not None:
         if extra.upper() == "ROOT":
             raise FileFormatError(p, "a second ROOT hierarchy: only one skeleton per file is supported",
                                   line=tk.line())
+        if extra == "}":
+            raise FileFormatError(p, "unbalanced '}': the ROOT block is already closed", line=tk.line())
         raise FileFormatError(p, f"unexpected {extra!r} after the hierarchy: expected 'MOTION'", line=tk.line())
     if tk.motion_line is None:
         raise FileFormatError(p, "truncated file: no 'MOTION' section after the hierarchy", line=len(lines))
+    joints, parents, channels, end_sites = h.joints, h.parents, h.channels, h.end_sites
 
     # --- MOTION header ---
     ml = tk.motion_line
@@ -292,12 +360,18 @@ def parse_bvh(text: str, *, path: str | PathLike[str] | None = None) -> BvhData:
     if not (np.isfinite(frame_time) and frame_time > 0):
         raise FileFormatError(p, f"Frame Time must be a positive number of seconds, found {frame_time}",
                               line=tl, field="Frame Time")
+    n_left = len(lines) - tl
+    if n_frames > n_left:
+        raise FileFormatError(p, f"truncated file: header says Frames: {n_frames} but only {n_left} line(s) follow "
+                                 f"(lines {tl + 1}-{len(lines)})", line=fl, field="Frames")
 
     n_ch = int(sum(len(c) for c in channels))
     data_first = tl + 1
     frames = _parse_frames(p, lines[data_first - 1 :], data_first, n_frames, n_ch, joints, channels)
 
-    leaves = [joints[i] for i in range(len(joints)) if i not in set(parents) and i not in end_sites]
+    has_child = np.zeros(len(joints), dtype=bool)
+    has_child[np.asarray(parents[1:], dtype=np.int64)] = True
+    leaves = [joints[i] for i in np.flatnonzero(~has_child) if int(i) not in end_sites]
     meta: dict[str, Any] = {
         "source": None if p is None else str(p),
         "format": "bvh",
@@ -307,7 +381,7 @@ def parse_bvh(text: str, *, path: str | PathLike[str] | None = None) -> BvhData:
     return BvhData(
         joints=tuple(joints),
         parents=np.array(parents, dtype=np.int64),
-        offsets=np.array(offsets, dtype=np.float64).reshape(-1, 3),
+        offsets=np.array(h.offsets, dtype=np.float64).reshape(-1, 3),
         channels=tuple(channels),
         end_sites=end_sites,
         frame_time=float(frame_time),
@@ -354,11 +428,30 @@ def _parse_frames(
             arr = np.loadtxt(frame_lines, dtype=np.float64, ndmin=2, comments=None)
     except ValueError:
         arr = None
-    if arr is not None and arr.shape == (n_frames, n_ch):
-        return arr
     labels = [f"{j}.{c}" for j, cs in zip(joints, channels, strict=True) for c in cs]
+    if arr is not None and arr.shape == (n_frames, n_ch):
+        if np.isinf(arr).any():
+            _refuse_inf(p, arr, frame_lines, first_line, labels)
+        return arr
     _diagnose_frames(p, "\n".join(frame_lines), first_line, n_frames, labels)
     raise FileFormatError(p, "frame block could not be read", line=first_line)  # pragma: no cover
+
+
+_INF_REASON = "infinite value {t!r} in frame {k}: BVH values must be finite (write nan for a missing value)"
+
+
+def _refuse_inf(p: Path | None, arr: NDArray[np.float64], frame_lines: list[str], first_line: int,
+                labels: list[str]) -> None:
+    """Raise for the first infinite value of ``arr``, naming its line (blank lines are not frames)."""
+    row, col = (int(x) for x in np.argwhere(np.isinf(arr))[0])
+    k = -1
+    for ln, line in enumerate(frame_lines, start=first_line):
+        toks = line.split()
+        if toks:
+            k += 1
+            if k == row:
+                raise FileFormatError(p, _INF_REASON.format(t=toks[col], k=row + 1), line=ln, field=labels[col])
+    raise FileFormatError(p, f"infinite value in frame {row + 1}", field=labels[col])  # pragma: no cover
 
 
 def _diagnose_frames(p: Path | None, block_text: str, first_line: int, n_frames: int, labels: list[str]) -> None:
@@ -382,10 +475,12 @@ def _diagnose_frames(p: Path | None, block_text: str, first_line: int, n_frames:
                 line=ln, field=f"frame {k}")
         for c, t in enumerate(toks):
             try:
-                float(t)
+                v = float(t)
             except ValueError:
                 raise FileFormatError(p, f"non-numeric value {t!r} in frame {k}", line=ln,
                                       field=labels[c]) from None
+            if np.isinf(v):
+                raise FileFormatError(p, _INF_REASON.format(t=t, k=k), line=ln, field=labels[c])
     if k < n_frames:
         raise FileFormatError(p, f"truncated file: header says Frames: {n_frames}, found {k} frame lines",
                               line=max(last, first_line - 1), field="Frames")
