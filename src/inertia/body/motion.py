@@ -21,6 +21,7 @@ frames with NaN channel values give NaN orientations/positions from the affected
 from __future__ import annotations
 
 import json
+import math
 import re
 import warnings
 from collections.abc import Mapping
@@ -33,9 +34,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.body import kinematics as kin
+from inertia.body._npz import MemberInfo, NpzReader, open_npz
 from inertia.body.naming import body_model_map
 from inertia.body.skeleton import Y_UP_TO_Z_UP, Skeleton
 from inertia.core import rotations as rot
+from inertia.core.atomic import atomic_write, check_writable
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
 from inertia.core.stream import Channel, SensorStream
 from inertia.io.bvh import BvhData, read_bvh
@@ -100,6 +103,99 @@ def _labels_for(path: Path, quirks: list[str]) -> dict[str, Any]:
             for k, v in raw.items():
                 labels.setdefault(k, v)
     return labels
+
+
+_MOTION_FORMAT = "inertia.Motion"
+_MOTION_VERSION = 1
+_MAX_LOAD_BYTES = 1 << 30
+_MAX_HEADER_BYTES = 64 << 20
+
+
+def _json_member(z: NpzReader, name: str, kind: str, max_bytes: int) -> dict[str, Any]:
+    """The JSON object stored in member ``name`` (``u1`` bytes for version 1, a ``U`` string for version 0)."""
+    info = z.info(name)
+    ok_shape = info.shape == () if kind == "U" else len(info.shape) == 1
+    if info.dtype.kind != kind[0] or (kind == "u1" and info.dtype.itemsize != 1) or not ok_shape:
+        want = "a string" if kind == "U" else "1-D uint8 bytes"
+        raise FileFormatError(z.path, f"{name} must be {want} holding JSON, found shape {info.shape} of "
+                                      f"{info.dtype}", field=name)
+    if info.nbytes > min(max_bytes, _MAX_HEADER_BYTES):
+        raise FileFormatError(z.path, f"{name} of {info.nbytes} bytes is larger than any motion header",
+                              field=name)
+    arr = z.array(info)
+    try:
+        text = arr.tobytes().decode("utf-8") if kind == "u1" else str(arr[()])
+        head = json.loads(text)
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise FileFormatError(z.path, f"{name} is not valid JSON: {exc}", field=name) from None
+    if not isinstance(head, dict):
+        raise FileFormatError(z.path, f"{name} must be a JSON object, found {type(head).__name__}", field=name)
+    return head
+
+
+def _check_format(path: Path, head: Mapping[str, Any]) -> None:
+    if head.get("format") != _MOTION_FORMAT:
+        raise FileFormatError(path, f"not an inertia motion file: format {head.get('format')!r}, expected "
+                                    f"{_MOTION_FORMAT!r}", field="format")
+    version = head.get("version")
+    if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= _MOTION_VERSION:
+        raise FileFormatError(path, f"unsupported motion file version {version!r} (this inertia reads 0 to "
+                                    f"{_MOTION_VERSION})", field="version")
+
+
+def _count(path: Path, head: Mapping[str, Any], key: str, low: int) -> int:
+    v = head.get(key)
+    if isinstance(v, bool) or not isinstance(v, int) or v < low:
+        raise FileFormatError(path, f"{key} must be an integer >= {low}, found {v!r}", field=key)
+    return v
+
+
+def _skeleton_from(path: Path, head: Mapping[str, Any]) -> Skeleton:
+    d = head.get("skeleton")
+    try:
+        if not isinstance(d, dict):
+            raise TypeError(f"expected a JSON object, found {type(d).__name__}")
+        return Skeleton.from_dict(d)
+    except (ValidationError, KeyError, TypeError, ValueError, IndexError) as exc:
+        raise FileFormatError(path, f"invalid skeleton: {type(exc).__name__}: {exc}", field="skeleton") from None
+
+
+def _leading_count(path: Path, info: MemberInfo) -> int:
+    if len(info.shape) != 3:
+        raise FileFormatError(path, f"orientations must be (n_frames, n_segments, 4), found {info.shape}",
+                              field="orientations")
+    return info.shape[0]
+
+
+def _member_infos(path: Path, z: NpzReader, head: Mapping[str, Any], n_frames: int, n_segments: int,
+                  max_bytes: int) -> dict[str, MemberInfo]:
+    """Each array's header, checked against the shapes the counts imply (and the header's own list in version 1),
+    and their total size against ``max_bytes``; no data is read."""
+    declared = head.get("arrays")
+    if "header" in z and not isinstance(declared, dict):
+        raise FileFormatError(path, "the header lists no arrays", field="arrays")
+    has_tr = ("translations" in declared) if isinstance(declared, dict) else ("translations" in z)
+    expect = {"orientations": (n_frames, n_segments, 4), "positions": (n_frames, n_segments, 3), "time": (n_frames,)}
+    if has_tr:
+        expect["translations"] = (n_frames, n_segments, 3)
+    infos: dict[str, MemberInfo] = {}
+    total = 0
+    for name, shape in expect.items():
+        if isinstance(declared, dict):
+            spec = declared.get(name)
+            if not isinstance(spec, dict) or spec.get("shape") != list(shape):
+                raise FileFormatError(path, f"the header declares {name} as {spec!r}, expected shape {list(shape)}",
+                                      field=name)
+        info = z.info(name)
+        if info.shape != shape or info.dtype.kind != "f":
+            raise FileFormatError(path, f"{name} must be floats of shape {shape}, found {info.shape} of "
+                                        f"{info.dtype}", field=name)
+        total += info.nbytes
+        if total > max_bytes:
+            raise FileFormatError(path, f"the arrays up to {name} need {total} bytes, more than max_bytes="
+                                        f"{max_bytes} (raise it to read this file)", field=name)
+        infos[name] = info
+    return infos
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,25 +426,74 @@ class Motion:
         return SensorStream(self.time, chans, rate=self.rate, metadata=meta)
 
     def save(self, path: str | PathLike[str]) -> Path:
-        """Save to a ``.npz`` (arrays + JSON of skeleton, labels, metadata); :meth:`load` reads it back."""
-        path = Path(path)
-        info = {"skeleton": self.skeleton.to_dict(), "rate": self.rate, "source": self.source,
-                "labels": self.labels, "metadata": self.metadata}
+        """Save to a ``.npz`` that :meth:`load` reads back exactly; returns the path.
+
+        Format ``inertia.Motion`` version 1: a ``header`` member (UTF-8 JSON: format, version, ``n_frames``,
+        ``n_segments``, rate, source, labels, metadata, the skeleton (m, Z up) and each array's shape and dtype)
+        and float64 members ``orientations`` ``(n_frames, n_segments, 4)``, ``positions`` ``(n_frames,
+        n_segments, 3)`` m, ``time`` ``(n_frames,)`` s and, when present, ``translations``. Written atomically
+        (:mod:`inertia.core.atomic`): concurrent saves leave one complete file; a failed save leaves the previous
+        file and no temporary. A missing or unwritable folder raises :class:`ValidationError` first."""
+        path = check_writable(path, what="motion file")
         arrays = {"orientations": self.orientations, "positions": self.positions, "time": self.time}
         if self.translations is not None:
             arrays["translations"] = self.translations
-        with open(path, "wb") as fh:
-            np.savez_compressed(fh, info=np.array(json.dumps(info, default=str)), **arrays)
+        header = {"format": _MOTION_FORMAT, "version": _MOTION_VERSION, "n_frames": self.n_frames,
+                  "n_segments": self.n_segments, "rate": self.rate, "source": self.source,
+                  "labels": self.labels, "metadata": self.metadata, "skeleton": self.skeleton.to_dict(),
+                  "arrays": {k: {"shape": list(a.shape), "dtype": a.dtype.str} for k, a in arrays.items()}}
+        raw = np.frombuffer(json.dumps(header, default=str).encode("utf-8"), dtype=np.uint8)
+        with atomic_write(path, "wb") as fh:
+            np.savez_compressed(fh, header=raw, **arrays)
         return path
 
     @classmethod
-    def load(cls, path: str | PathLike[str]) -> Motion:
-        """Read a motion written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as z:
-            info = json.loads(str(z["info"]))
-            tr = z["translations"] if "translations" in z.files else None
-            return cls(Skeleton.from_dict(info["skeleton"]), info["rate"], z["orientations"], z["positions"],
-                       z["time"], info["source"], info["labels"], tr, info["metadata"])
+    def load(cls, path: str | PathLike[str], *, max_bytes: int = _MAX_LOAD_BYTES) -> Motion:
+        """Read a motion written by :meth:`save` (format version 1, or the header-less version 0 of before).
+
+        Everything is validated before the data is read: the header (format, version, counts, skeleton), then
+        every member's declared shape and dtype against the header and against the archive's sizes. ``max_bytes``
+        bounds the memory the arrays may take (default 1 GiB). Anything wrong - not an npz, truncated, damaged,
+        inconsistent, too large - raises :class:`~inertia.core.errors.FileFormatError` naming the file and the
+        field (member or header key)."""
+        path = Path(path)
+        with open_npz(path, what="inertia motion file") as z:
+            if "header" in z:
+                head = _json_member(z, "header", "u1", max_bytes)
+                _check_format(path, head)
+                n_frames = _count(path, head, "n_frames", 0)
+                n_segments = _count(path, head, "n_segments", 1)
+            elif "info" in z:  # version 0: a JSON string member "info", counts from the arrays
+                head = _json_member(z, "info", "U", max_bytes)
+                n_frames = n_segments = -1
+            else:
+                raise FileFormatError(path, "not an inertia motion file: no 'header' member "
+                                            f"(members: {', '.join(z.names) or 'none'})", field="header")
+            skel = _skeleton_from(path, head)
+            if n_segments == -1:
+                n_segments = skel.n_segments
+                n_frames = _leading_count(path, z.info("orientations"))
+            if skel.n_segments != n_segments:
+                raise FileFormatError(path, f"header says n_segments {n_segments} but the skeleton has "
+                                            f"{skel.n_segments}", field="n_segments")
+            infos = _member_infos(path, z, head, n_frames, n_segments, max_bytes)
+            arrays = {name: z.array(info).astype(np.float64, copy=False) for name, info in infos.items()}
+        rate = head.get("rate")
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not (math.isfinite(rate) and rate > 0):
+            raise FileFormatError(path, f"rate must be a positive number of Hz, found {rate!r}", field="rate")
+        t = arrays["time"]
+        if not np.all(np.isfinite(t)) or (t.size > 1 and not np.all(np.diff(t) > 0)):
+            raise FileFormatError(path, "time must be finite and strictly increasing", field="time")
+        source, labels, meta = head.get("source"), head.get("labels", {}), head.get("metadata", {})
+        for key, val, kind in (("source", source, (str, type(None))), ("labels", labels, dict),
+                               ("metadata", meta, dict)):
+            if not isinstance(val, kind):
+                raise FileFormatError(path, f"{key} has the wrong type ({type(val).__name__})", field=key)
+        try:
+            return cls(skel, float(rate), arrays["orientations"], arrays["positions"], t, source, labels,
+                       arrays.get("translations"), meta)
+        except ValidationError as exc:  # pragma: no cover - every shape was checked above
+            raise FileFormatError(path, f"inconsistent motion file: {exc}", field="header") from None
 
     def to_bvh(self, path: str | PathLike[str], **kwargs: Any) -> Path:
         """Write this motion as BVH (see :func:`inertia.body.bvh_writer.write_bvh`)."""

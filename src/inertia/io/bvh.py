@@ -220,6 +220,7 @@ class _Hierarchy:
         self.channels: list[tuple[str, ...]] = []
         self.end_sites: dict[int, NDArray[np.float64]] = {}
         self.first_line: dict[str, int] = {}  # joint name -> line: O(1) duplicate check
+        self.root_closed_line = 0
 
     def offset(self, owner: str) -> list[float]:
         self.tk.expect("OFFSET", f" after '{{' of {owner}")
@@ -296,6 +297,7 @@ class _Hierarchy:
             up = tok.upper()
             if up == "}":
                 stack.pop()
+                self.root_closed_line = ln
             elif up == "JOINT":
                 child, cln = tk.next("a joint name")
                 stack.append(self.open_joint(child, top, cln))
@@ -336,7 +338,8 @@ def parse_bvh(text: str, *, path: str | PathLike[str] | None = None) -> BvhData:
                                   line=tk.line())
         if extra == "}":
             raise FileFormatError(p, "unbalanced '}': the ROOT block is already closed", line=tk.line())
-        raise FileFormatError(p, f"unexpected {extra!r} after the hierarchy: expected 'MOTION'", line=tk.line())
+        raise FileFormatError(p, f"unexpected {extra!r} after the hierarchy (the '}}' at line {h.root_closed_line} "
+                                 "closed ROOT: one '}' too many before it?): expected 'MOTION'", line=tk.line())
     if tk.motion_line is None:
         raise FileFormatError(p, "truncated file: no 'MOTION' section after the hierarchy", line=len(lines))
     joints, parents, channels, end_sites = h.joints, h.parents, h.channels, h.end_sites
