@@ -12,7 +12,6 @@ from scipy.spatial.transform import Rotation
 
 from inertia.core.errors import FileFormatError
 from inertia.io.bvh import parse_bvh, read_bvh
-
 from tests.io.test_bvh import THREE_CH
 
 ROOT6 = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
