@@ -162,6 +162,8 @@ def _gif_writer(fps: float) -> Any:
 
     class _GifWriter(animation.PillowWriter):
         def finish(self) -> None:
+            if not self._frames:  # drawing failed before the first frame: let that error through
+                return
             self._frames[0].save(self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
                                  duration=int(1000 / self.fps), loop=0)
 
@@ -195,6 +197,8 @@ def animate(
     if e is not None and e.shape != p.shape:
         raise ValidationError(f"estimate must have the shape of positions {p.shape}, got {e.shape}")
     suffix = path.suffix.lower()
+    if suffix in (".mp4", ".gif"):
+        check_writable(path, what="animation")
     if suffix == ".mp4":
         if shutil.which("ffmpeg") is None:
             raise ValidationError("MP4 needs ffmpeg on the PATH, which is not installed here; write a .gif instead")
@@ -231,7 +235,6 @@ def animate(
         return arts
 
     anim = animation.FuncAnimation(fig, draw, frames=list(frames), blit=False)
-    check_writable(path, what="animation")
     with atomic_path(path) as tmp:
         anim.save(str(tmp), writer=writer, dpi=dpi)
     return path
