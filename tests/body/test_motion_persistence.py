@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from inertia.body.motion import Motion, example_motion
 from inertia.core.errors import FileFormatError, ValidationError
@@ -336,3 +338,39 @@ def test_concurrent_saves_leave_one_complete_file(tmp_path):
     assert any(back.n_frames == m.n_frames for m in motions)
     _same(next(m for m in motions if m.n_frames == back.n_frames), back)
     assert [x.name for x in tmp_path.iterdir()] == ["same.npz"]
+
+
+_FUZZ_MOTION = example_motion(6)
+_FUZZ_BYTES: list[bytes] = []
+
+
+def _fuzz_original(tmp: Path) -> bytes:
+    if not _FUZZ_BYTES:
+        _FUZZ_BYTES.append(_FUZZ_MOTION.save(tmp / "orig.npz").read_bytes())
+    return _FUZZ_BYTES[0]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(kind=st.sampled_from(["truncate", "flip", "zero", "insert"]), pos=st.floats(0, 1), byte=st.integers(1, 255))
+def test_fuzz_corrupted_motion_files_are_refused_or_read_exactly(tmp_path, kind, pos, byte):
+    """Any corruption ends in a FileFormatError naming the file, or (a byte no reader uses, e.g. a zip time stamp)
+    in exactly the motion that was saved: never in a different motion or another exception."""
+    raw = bytearray(_fuzz_original(tmp_path))
+    k = int(pos * (len(raw) - 1))
+    if kind == "truncate":
+        raw = raw[:k]
+    elif kind == "flip":
+        raw[k] ^= byte
+    elif kind == "zero":
+        raw[k : k + 8] = b"\0" * len(raw[k : k + 8])
+    else:
+        raw[k:k] = bytes([byte]) * 4
+    p = tmp_path / "fuzz.npz"
+    p.write_bytes(bytes(raw))
+    try:
+        back = Motion.load(p)
+    except FileFormatError as exc:
+        assert exc.path == str(p)
+        assert "allow_pickle" not in str(exc)
+        return
+    _same(_FUZZ_MOTION, back)

@@ -22,7 +22,7 @@ Documented fallbacks
 Bounds
 ------
 Parsing is iterative (any nesting depth) and linear in time and memory in the file's size, i.e. in
-joints x frames (a hierarchy 5,000 deep or 20,000 wide reads in well under a second). The header cannot ask for
+joints x frames (a hierarchy 5,000 deep or 20,000 wide parses in about a second). The header cannot ask for
 more than the file holds: a ``Frames:`` count above the number of lines after ``Frame Time`` is refused before
 anything is read, and a joint declares at most 6 channels.
 
