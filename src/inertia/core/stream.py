@@ -19,6 +19,7 @@ from __future__ import annotations
 import fnmatch
 import itertools
 import json
+import numbers
 import re
 import zipfile
 import zlib
@@ -180,6 +181,13 @@ class Interval:
         return cls(d["start"], d["stop"], d["label"], d.get("track", "activity"), d.get("attrs", {}))
 
 
+def _check_rate(rate: Any) -> float:
+    """``rate`` as a float when it is a finite positive number of Hz, else :class:`ValidationError`."""
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not (np.isfinite(rate) and rate > 0):
+        raise ValidationError(f"rate must be a finite positive number of Hz, got {rate!r}")
+    return float(rate)
+
+
 class SensorStream:
     """Immutable multi-channel time series (see the module docstring).
 
@@ -199,12 +207,14 @@ class SensorStream:
         intervals: Iterable[Interval] = (),
         metadata: Mapping[str, Any] | None = None,
     ) -> None:
+        if rate is not None:
+            rate = _check_rate(rate)
         t = _readonly(time)
         if t.ndim != 1:
             raise ValidationError(f"time must have shape (n,), got {t.shape}")
         if not np.all(np.isfinite(t)):
             bad = int(np.flatnonzero(~np.isfinite(t))[0])
-            raise ValidationError(f"time must be finite; sample {bad} is {t[bad]}")
+            raise ValidationError(f"time must be finite; sample {bad} is {float(t[bad])}")
         if t.size > 1:
             dt = np.diff(t)
             if np.any(dt <= 0):
@@ -212,12 +222,9 @@ class SensorStream:
                 what = "repeats" if dt[bad] == 0 else "goes back"
                 raise ValidationError(
                     f"time must be strictly increasing; at sample {bad + 1} it {what} "
-                    f"({t[bad]!r} -> {t[bad + 1]!r}). Sort, drop or merge the samples first."
+                    f"({float(t[bad])!r} -> {float(t[bad + 1])!r}). Sort, drop or merge the samples first."
                 )
         if rate is not None:
-            rate = float(rate)
-            if not (np.isfinite(rate) and rate > 0):
-                raise ValidationError(f"rate must be a positive number of Hz, got {rate}")
             if t.size > 1:
                 expected = t[0] + np.arange(t.size) / rate
                 err = float(np.max(np.abs(t - expected)))
@@ -254,11 +261,27 @@ class SensorStream:
         intervals: Iterable[Interval] = (),
         metadata: Mapping[str, Any] | None = None,
     ) -> SensorStream:
-        """A stream sampled at ``rate`` Hz starting at ``t0`` s (the length comes from the channels)."""
+        """A stream sampled at ``rate`` Hz starting at ``t0`` s (the length comes from the channels).
+
+        Raises :class:`ValidationError` for a rate that is not a finite positive number of Hz, a non-finite ``t0``,
+        and a rate whose sample times float64 cannot hold (overflowing, or too close together to differ at ``t0``).
+        """
+        rate = _check_rate(rate)
+        if isinstance(t0, bool) or not isinstance(t0, numbers.Real) or not np.isfinite(t0):
+            raise ValidationError(f"t0 must be a finite number of seconds, got {t0!r}")
         if not channels:
             raise ValidationError("regular() needs at least one channel to know the number of samples")
-        n = next(iter(channels.values())).data.shape[0]
-        return cls(t0 + np.arange(n) / float(rate), channels, rate=rate, intervals=intervals, metadata=metadata)
+        first = next(iter(channels.values()))
+        n = first.data.shape[0] if isinstance(first, Channel) else 0
+        with np.errstate(over="ignore"):
+            t = float(t0) + np.arange(n) / rate
+        if n and not np.isfinite(t[-1]):
+            raise ValidationError(f"rate {rate:g} Hz is too low for {n} samples: the sample times from t0 = {t0} s "
+                                  "overflow float64")
+        if n > 1 and not np.all(np.diff(t) > 0):
+            raise ValidationError(f"rate {rate:g} Hz is too high to time {n} samples from t0 = {t0} s: samples "
+                                  f"{1.0 / rate:.3g} s apart are not distinct in float64 there")
+        return cls(t, channels, rate=rate, intervals=intervals, metadata=metadata)
 
     def replace(self, **changes: Any) -> SensorStream:
         """A copy with some of ``time``, ``channels``, ``rate``, ``intervals``, ``metadata`` replaced."""

@@ -25,7 +25,7 @@ Both start from the first sample's accelerometer/magnetometer orientation (like 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,11 +34,29 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.orientation._params import Param, check_params, check_rate
 from inertia.orientation.methods._frames import NWU_TO_ENU, acc_quat, accmag_quat, nwu_to_enu
 
-__all__ = ["MadgwickParams", "MadgwickState", "madgwick_ahrs", "madgwick_batch", "MadgwickFilter", "VARIANTS"]
+__all__ = ["BACKENDS", "MADGWICK_PARAMS", "MadgwickParams", "MadgwickState", "madgwick_ahrs", "madgwick_batch",
+           "MadgwickFilter", "VARIANTS", "check_madgwick_params"]
 
 VARIANTS = ("original_c", "fixed")
+BACKENDS = ("numpy", "ahrs")
+MADGWICK_PARAMS: dict[str, Param] = {p.name: p for p in (
+    Param("beta", "real", 0.1, low=0.0, unit="rad/s", doc="gradient step gain"),
+    Param("variant", "choice", "original_c", choices=VARIANTS, doc="magnetic reference as in the original C code"),
+    Param("backend", "choice", "numpy", choices=BACKENDS, doc="our vectorised code or the ahrs package"),
+)}
+"""Madgwick's parameters with the values each accepts (``backend="ahrs"`` implements ``variant="fixed"`` only)."""
+
+
+def check_madgwick_params(params: Mapping[str, Any] | None, *, owner: str = "madgwick") -> dict[str, Any]:
+    """``params`` checked against :data:`MADGWICK_PARAMS`, and the one rule between them (ahrs: fixed only)."""
+    p = check_params(MADGWICK_PARAMS, params, owner=owner)
+    if p.get("backend") == "ahrs" and p.get("variant", "original_c") != "fixed":
+        raise ValidationError(f"{owner}: backend 'ahrs' implements only variant='fixed', got "
+                              f"variant={p.get('variant', 'original_c')!r}")
+    return p
 _MAG_SCALE = {"original_c": 0.5, "fixed": 1.0}
 _ENU_TO_NWU = rotations.inverse(NWU_TO_ENU)
 _SCALAR_BELOW = 24  # batch size under which madgwick_many runs job by job (numpy per-step overhead, measured)
@@ -53,10 +71,9 @@ class MadgwickParams:
     variant: str = "original_c"
 
     def __post_init__(self) -> None:
-        if self.variant not in VARIANTS:
-            raise ValidationError(f"Madgwick variant must be one of {VARIANTS}, got {self.variant!r}")
-        if not (self.rate > 0 and self.beta >= 0):
-            raise ValidationError(f"Madgwick needs rate > 0 and beta >= 0, got rate={self.rate}, beta={self.beta}")
+        self.rate = check_rate(self.rate, owner="madgwick")
+        p = check_madgwick_params({"beta": self.beta, "variant": self.variant})
+        self.beta, self.variant = p["beta"], p["variant"]
 
 
 @dataclass
@@ -127,7 +144,21 @@ def _step(q: NDArray[np.float64], g: NDArray[np.float64], a: NDArray[np.float64]
     qd2 = qd2 - k * s2
     qd3 = qd3 - k * s3
     out = np.stack([q0 + qd0 * dt, q1 + qd1 * dt, q2 + qd2 * dt, q3 + qd3 * dt], axis=1)
-    return out / np.sqrt(np.sum(out * out, axis=1))[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        n = np.sqrt(np.sum(out * out, axis=1))
+    ok = (n > 0) & (n < np.inf)
+    if ok.all():
+        return out / n[:, None]
+    return _normalize_rows(out)
+
+
+def _normalize_rows(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rows of ``q`` normalised without overflow (scaled by their largest entry first); NaN for a zero or
+    non-finite row."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        big = np.max(np.abs(q), axis=1, keepdims=True)
+        s = q / np.where((big > 0) & (big < np.inf), big, np.nan)
+        return s / np.sqrt(np.sum(s * s, axis=1, keepdims=True))
 
 
 def _step_scalar(q: tuple[float, float, float, float], g: tuple[float, float, float],
@@ -185,6 +216,9 @@ def _step_scalar(q: tuple[float, float, float, float], g: tuple[float, float, fl
     q2 += qd2 * dt
     q3 += qd3 * dt
     n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    if not 0.0 < n < math.inf:  # overflow or zero (absurd gyro, beta or dt): normalise the slow, safe way
+        q0, q1, q2, q3 = _normalize_rows(np.array([[q0, q1, q2, q3]]))[0].tolist()
+        return q0, q1, q2, q3
     return q0 / n, q1 / n, q2 / n, q3 / n
 
 
@@ -207,13 +241,15 @@ def madgwick_batch(
     """
     variants = [variant] if isinstance(variant, str) else list(variant)
     for v in variants:
-        if v not in VARIANTS:
-            raise ValidationError(f"Madgwick variant must be one of {VARIANTS}, got {v!r}")
+        check_madgwick_params({"variant": v})
+    rate = check_rate(rate, owner="madgwick")
     g = np.asarray(gyr, dtype=np.float64)
     a = np.asarray(acc, dtype=np.float64)
     m = None if mag is None else np.asarray(mag, dtype=np.float64)
     single = g.ndim == 2
     b = np.atleast_1d(np.asarray(beta, dtype=np.float64))
+    for x in b[~(np.isfinite(b) & (b >= 0))][:1]:
+        check_madgwick_params({"beta": float(x)})
     if single:
         g, a = g[None], a[None]
         m = None if m is None else m[None]
@@ -229,6 +265,8 @@ def madgwick_batch(
     m = None if m is None else np.broadcast_to(m, (nb, *m.shape[1:]))
     b = np.broadcast_to(b, (nb,)).copy()
     n = g.shape[1]
+    if n == 0:
+        raise ValidationError("madgwick: the input has no samples")
     if q0 is None:
         q = np.stack([_init_nwu(a[i, 0], None if m is None else m[i, 0]) for i in range(nb)])
     else:
@@ -271,9 +309,14 @@ def madgwick_ahrs(
         from ahrs.filters import Madgwick
     except ImportError as exc:  # pragma: no cover
         raise ValidationError("backend 'ahrs' needs the ahrs package (pip install 'inertia[orientation]')") from exc
+    p = check_madgwick_params({"beta": beta, "backend": "ahrs", "variant": "fixed"})
+    rate = check_rate(rate, owner="madgwick")
     g = np.ascontiguousarray(gyr, dtype=np.float64)
     a = np.ascontiguousarray(acc, dtype=np.float64)
     m = None if mag is None else np.ascontiguousarray(mag, dtype=np.float64)
+    if g.ndim != 2 or g.shape[0] == 0:
+        raise ValidationError(f"madgwick: the input must have shape (n, 3) with n > 0, got {g.shape}")
+    beta = p["beta"]
     if q0 is None:
         qn = _init_nwu(a[0], None if m is None else m[0])
     else:
@@ -297,7 +340,7 @@ class MadgwickFilter:
     """
 
     def __init__(self, rate: float, beta: float = 0.1, variant: str = "original_c") -> None:
-        self._params = MadgwickParams(rate=float(rate), beta=float(beta), variant=variant)
+        self._params = MadgwickParams(rate=rate, beta=beta, variant=variant)
         self._q: NDArray[np.float64] | None = None
 
     @property
@@ -361,8 +404,10 @@ def madgwick_many(
     if ridx.size and (ridx.min() < 0 or ridx.max() >= len(recordings)):
         raise ValidationError("recording_index out of range")
     for v in variants:
-        if v not in VARIANTS:
-            raise ValidationError(f"Madgwick variant must be one of {VARIANTS}, got {v!r}")
+        check_madgwick_params({"variant": v})
+    for x in b[~(np.isfinite(b) & (b >= 0))][:1]:
+        check_madgwick_params({"beta": float(x)})
+    rate = check_rate(rate, owner="madgwick")
     nine = {r[2] is not None for r in recordings}
     if len(nine) > 1:
         raise ValidationError("madgwick_many: all recordings must have a magnetometer, or none")
