@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import InertiaWarning, UnitError, ValidationError
+from inertia.core.masks import runs
 
 __all__ = [
     "PHYSICAL_MAX_NORM",
@@ -249,10 +250,12 @@ def beyond_physical_range(values: ArrayLike, unit: str) -> NDArray[np.bool_]:
     return np.isfinite(norms) & (norms > PHYSICAL_MAX_NORM[si]) & np.all(np.isfinite(arr), axis=1)
 
 
-STILL_GYRO_MAX = 0.1
-"""Largest plausible median ``|ω|`` (rad/s) of a gyroscope at rest. A still MEMS gyroscope reads its bias plus
-noise: 0.003-0.011 rad/s on BROAD's 17 trials, up to ~0.05 rad/s (3 deg/s) for an uncalibrated consumer part. The
-same data in deg/s declared as rad/s reads 57.3 times more: 0.18-0.61 on BROAD. See ``docs/reliability.md``."""
+STILL_GYRO_MAX = 0.05
+"""Largest plausible bias (rad/s) a gyroscope reads at rest: the median over 1 s rest blocks of ``|mean ω|`` across
+gravity. Measured with :func:`check_gyro_still` (rest found from the accelerometer): 0.001-0.009 on BROAD's 17
+trials, up to 0.013 on HAPT (41), 0.030 on 80 DSADS recordings (215 sensors), 0.058 on RepoIMU's pendulum (no true
+rest: a slow swing keeps the accelerometer nearly constant; 2 of 92 exceed 0.05). The same data in deg/s declared as
+rad/s reads 57.3 times more: at least 0.059 (BROAD), 0.060, 0.27, 0.086. See ``docs/reliability.md``."""
 
 _DEG_PER_RAD = 180.0 / np.pi
 
@@ -275,7 +278,7 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
     """Samples in blocks of ``window_s`` where every accelerometer axis varies by less than ``acc_std`` m/s^2 and
     the mean is within 2 m/s^2 of g: rest, judged without the gyroscope (whose unit is the question)."""
     n = acc.shape[0]
-    w = max(5, round(window_s * rate))
+    w = max(5, round(min(window_s * rate, n + 1)))
     nb = n // w
     still = np.zeros(n, dtype=bool)
     if nb == 0:
@@ -287,6 +290,24 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
         near_g = np.abs(row_norms(np.mean(blocks, axis=1)) - STANDARD_GRAVITY) < 2.0
     still[: nb * w] = np.repeat(ok & quiet & near_g, w)
     return still
+
+
+def _across_gravity(g: NDArray[np.float64], a: NDArray[np.float64], window_s: float,
+                    rate: float) -> NDArray[np.float64]:
+    """``ω`` without its component along gravity (the local mean of ``a`` over ``window_s``), ``(n, 3)``.
+
+    While the accelerometer holds still, a real rotation can only be about the vertical (a turn in place keeps
+    gravity fixed in the sensor frame); what the gyroscope reads across gravity is its bias and noise.
+    """
+    w = max(1, round(min(window_s * rate, a.shape[0])))
+    a0 = np.where(np.isfinite(a), a, 0.0)
+    c = np.cumsum(np.concatenate([np.zeros((1, 3)), a0]), axis=0)
+    idx = np.arange(a.shape[0])
+    lo, hi = np.clip(idx - w // 2, 0, a.shape[0]), np.clip(idx - w // 2 + w, 0, a.shape[0])
+    up = (c[hi] - c[lo]) / np.maximum(hi - lo, 1)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        up = up / row_norms(up)[:, None]
+        return g - np.sum(g * up, axis=1, keepdims=True) * up
 
 
 def check_gyro_still(
@@ -305,50 +326,74 @@ def check_gyro_still(
 ) -> GyroStillCheck | None:
     """Check a gyroscope's reading at rest against its declared unit: catch deg/s data declared as rad/s.
 
-    ``gyr``: ``(n, 3)`` in ``unit``; ``rate``: Hz. The rest phase is ``still`` (``(n,)`` bool, e.g. a dataset's
-    annotation such as BROAD's ``~movement``) or, without it, found from ``acc`` (``(n, 3)`` in ``acc_unit``):
-    blocks of ``window_s`` seconds where each accelerometer axis has a std below ``acc_std`` m/s^2 and the mean
-    norm is near g. With at least ``min_still_s`` seconds of rest, the median ``|ω|`` there is compared with
-    :data:`STILL_GYRO_MAX`; above it an :class:`InertiaWarning` names the channel and the level (unless
-    ``warn=False``). Returns the measurement, or ``None`` when there is not enough rest (or no rad/s-convertible
-    unit) to judge.
+    Parameters
+    ----------
+    gyr : array_like, shape (n, 3)
+        Angular rate in ``unit`` (any unit convertible to rad/s; others are not checked).
+    rate : float
+        Sampling rate, Hz.
+    still : array_like of bool, shape (n,), optional
+        The rest phase, e.g. a dataset's annotation (BROAD's ``~movement``).
+    acc : array_like, shape (n, 3), optional
+        Specific force in ``acc_unit``. Without ``still``, rest is found from it: blocks of ``window_s`` s where
+        each axis varies by less than ``acc_std`` m/s^2 (std) and the mean norm is within 2 m/s^2 of g. With it,
+        only the rate across gravity counts (a turn in place about the vertical keeps the accelerometer still).
+    min_still_s : float
+        Rest needed to judge, s.
+    warn : bool
+        Emit an :class:`InertiaWarning` when the reading looks like deg/s.
 
-    This catches the slow-motion case the median check of :func:`check_plausible` misses (deg/s data of a
-    recording whose median ``|ω|`` stays below 15 "rad/s"). It cannot catch a recording without rest, nor a
-    deg/s gyroscope whose bias was removed and whose noise is below ~0.06 deg/s per axis; a rad/s gyroscope with
-    a bias above ~5.7 deg/s is reported as well (the message says both readings).
+    Returns
+    -------
+    GyroStillCheck or None
+        ``level`` is the median over the ``window_s`` rest blocks of ``|mean ω|`` (rad/s as declared): the bias
+        the gyroscope reads at rest, oscillations and noise averaged out. Above :data:`STILL_GYRO_MAX` the data
+        looks like deg/s. ``None`` when there is too little rest to judge (or the unit is not an angular rate).
+
+    Notes
+    -----
+    This catches what the median check of :func:`check_plausible` misses: deg/s data of slow motion, whose median
+    ``|ω|`` stays below 15 "rad/s". It cannot catch a recording without rest, nor a deg/s gyroscope whose bias is
+    below ~0.05 deg/s (calibrated out); a rad/s gyroscope with a bias above ~2.9 deg/s is reported too (the
+    message gives both readings), and so is slow rotation across gravity that barely moves the accelerometer.
     """
     u = normalize_unit(unit)
     if si_unit_of(u) != "rad/s":
         return None
     g = convert(gyr, u, "rad/s")
-    if g.ndim != 2 or g.shape[0] == 0:
+    if g.ndim != 2 or g.shape[0] == 0 or g.shape[1] != 3:
         return None
-    if not (np.isfinite(rate) and rate > 0):
-        raise ValidationError(f"rate must be a finite positive number of Hz, got {rate}")
+    if isinstance(rate, bool) or not (np.isfinite(rate) and rate > 0):
+        raise ValidationError(f"rate must be a finite positive number of Hz, got {rate!r}")
+    if still is None and acc is None:
+        raise ValidationError("check_gyro_still needs still= (a rest mask) or acc= (to find rest)")
+    vec = g
+    if acc is not None:
+        a = convert(acc, normalize_unit(acc_unit), "m/s^2")
+        if a.shape != g.shape:
+            raise ValidationError(f"acc has shape {a.shape}, {name} has {g.shape}")
+        vec = _across_gravity(g, a, window_s, float(rate))
     if still is not None:
         mask = np.asarray(still, dtype=bool).reshape(-1)
         if mask.shape[0] != g.shape[0]:
             raise ValidationError(f"still has {mask.shape[0]} samples, {name} has {g.shape[0]}")
-    elif acc is not None:
-        a = convert(acc, normalize_unit(acc_unit), "m/s^2")
-        if a.shape != g.shape:
-            raise ValidationError(f"acc has shape {a.shape}, {name} has {g.shape}")
-        mask = _acc_still(a, float(rate), window_s, acc_std)
     else:
-        raise ValidationError("check_gyro_still needs still= (a rest mask) or acc= (to find rest)")
-    norms = row_norms(g)
-    use = mask & np.isfinite(norms)
-    if use.sum() < min_still_s * rate:
+        mask = _acc_still(a, float(rate), window_s, acc_std)
+    w = max(5, round(min(window_s * rate, g.shape[0] + 1)))
+    ok = mask & np.all(np.isfinite(vec), axis=1)
+    means = [vec[lo: lo + (hi - lo) // w * w].reshape(-1, w, 3).mean(axis=1) for lo, hi in runs(ok, min_length=w)]
+    n_blocks = sum(m.shape[0] for m in means)
+    if n_blocks == 0 or n_blocks * w < min_still_s * rate:
         return None
-    level = float(np.median(norms[use]))
+    level = float(np.median(row_norms(np.concatenate(means))))
+    still_s = n_blocks * w / rate
     bad = level > STILL_GYRO_MAX
     msg = None
     if bad:
-        msg = (f"{name}: at rest ({use.sum() / rate:.1f} s) it reads a median |w| of {level:.3g} rad/s as declared "
-               f"({unit!r}); a still gyroscope in rad/s reads under {STILL_GYRO_MAX} (bias and noise). It looks like "
-               f"deg/s (then {level / _DEG_PER_RAD:.3g} rad/s at rest): declare it 'deg/s', or it has a bias of "
-               f"{level * _DEG_PER_RAD:.3g} deg/s")
+        msg = (f"{name}: at rest ({still_s:.1f} s) it reads {level:.3g} rad/s as declared ({unit!r}; the median bias "
+               f"over {n_blocks} rest blocks); a still gyroscope in rad/s reads under {STILL_GYRO_MAX}. It looks like "
+               f"deg/s (then a bias of {level / _DEG_PER_RAD:.3g} rad/s): declare it 'deg/s', or it is a rad/s "
+               f"gyroscope with a bias of {level * _DEG_PER_RAD:.3g} deg/s")
         if warn:
             warnings.warn(msg, InertiaWarning, stacklevel=2)
-    return GyroStillCheck(name, level, float(use.sum() / rate), int(use.sum()), bool(bad), msg)
+    return GyroStillCheck(name, level, float(still_s), int(n_blocks * w), bool(bad), msg)

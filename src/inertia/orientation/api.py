@@ -46,7 +46,7 @@ from inertia.core.masks import runs
 from inertia.core.stream import Channel, SensorStream
 from inertia.core.units import PHYSICAL_MAX_NORM, beyond_physical_range, check_gyro_still, check_plausible, row_norms
 from inertia.orientation._params import Param, check_params
-from inertia.orientation.methods.madgwick import MADGWICK_PARAMS
+from inertia.orientation.methods.madgwick import MADGWICK_PARAMS, check_madgwick_params
 from inertia.orientation.methods.vqf import VQF_PARAMS
 
 __all__ = ["METHODS", "METHOD_PARAMS", "estimate_orientation", "imu_arrays"]
@@ -118,7 +118,8 @@ def _method_params(method: str, params: Mapping[str, Any] | None, keywords: Mapp
             given[name] = value
         elif not is_default:
             raise ValidationError(f"{method}: {name} given twice (keyword {value!r}, params {given[name]!r})")
-    return check_params(spec, given, owner=method)
+    checked = check_params(spec, given, owner=method)
+    return check_madgwick_params(checked) if method == "madgwick" else checked
 
 
 def _run(method: str, gyr: NDArray[np.float64] | None, acc: NDArray[np.float64], mag: NDArray[np.float64] | None,
