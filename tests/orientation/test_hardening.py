@@ -317,3 +317,32 @@ def test_slow_motion_in_deg_s_declared_rad_s_warns(spin, method):
         warnings.simplefilter("error", InertiaWarning)
         estimate_orientation(stream(g, a, m), method)
         estimate_orientation(stream(np.rad2deg(g), a, m, gyr_unit="deg/s"), method)
+
+
+@pytest.mark.realdata
+def test_broad_rest_reads_rad_s_and_its_deg_s_copy_is_caught():
+    """On all BROAD trials: rest (annotated or found from the accelerometer) reads well under STILL_GYRO_MAX; the same
+    gyroscope in deg/s declared rad/s is caught in every trial, also where the median check passes it."""
+    from inertia.core.units import STILL_GYRO_MAX, check_gyro_still, check_plausible
+    from inertia.io.broad import read_broad_trial
+    from tests.conftest import dataset_dir
+
+    files = sorted((dataset_dir("broad") / "data_mat").glob("*.mat"))
+    assert len(files) >= 17
+    missed_by_median = 0
+    for f in files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InertiaWarning)
+            s = read_broad_trial(f)
+        g, a, rest = s["imu.gyr"], s["imu.acc"], ~s["trial.movement"].astype(bool)
+        for kw in ({"acc": a}, {"still": rest}, {"still": rest, "acc": a}):
+            r = check_gyro_still(g, rate=s.rate, warn=False, **kw)
+            assert r is not None and r.level < STILL_GYRO_MAX / 2, (f.name, kw.keys(), r)
+            d = check_gyro_still(np.rad2deg(g), rate=s.rate, warn=False, **kw)
+            assert d.looks_like_deg_s, (f.name, kw.keys(), d)
+        try:
+            check_plausible(np.rad2deg(g), "rad/s")
+            missed_by_median += 1
+        except UnitError:
+            pass
+    assert missed_by_median >= 2  # trials 04 and 14 (mostly rest): the gap this check closes

@@ -221,9 +221,9 @@ def estimate_orientation(
     if notes:
         warnings.warn(f"{sensor}: input samples not used ({'; '.join(notes)}); the output is NaN there and the "
                       "filter restarts after each gap", InertiaWarning, stacklevel=2)
+    _check_steps(method, gyr, ~bad, rate, opts)
     if gyr is not None:
         check_gyro_still(np.where(bad[:, None], np.nan, gyr), "rad/s", rate=rate, acc=acc, name=f"{sensor}.gyr")
-    _check_steps(method, gyr, ~bad, rate, opts)
     quat = np.full((n, 4), np.nan)
     for lo, hi in runs(~bad):
         seg = slice(lo, hi)
