@@ -38,7 +38,7 @@ def _refused(fn, *args, match: str, **kw) -> FileFormatError:
     ([[0.0, 1.0, 2.0], [0.0, -np.inf, 0.0]], "m", True, (1, None), r"is -inf; expected a finite number \(a missing"),
     ([1.0, 2.0, np.nan, 3.0], "m/s^2", False, (2, None), r"sample 2 is NaN; expected a number"),
     ([1.0, 1.2e34, 3.0], "mm", True, (1, None), r"1\.2e\+34 mm, beyond what it can physically be"),
-    ([[0.0, 2e5, 0.0]], "g", False, (0, None), r"200000 g, beyond"),  # 2e5 g > 1e5 m/s^2
+    ([[0.0, 2e5, 0.0]], "g", False, (0, None), r"200000 g, beyond"),  # 2e5 g > 1e4 m/s^2
     ([5.0, -1e30], "dBm", True, (1, None), r"-1e\+30 dBm"),
     ([0.1, 0.2, 9.9e9], "deg/s", False, (2, 12), r"sample 2 is 9\.9e\+09 deg/s"),
 ])

@@ -23,17 +23,27 @@ Standard gravity is :data:`STANDARD_GRAVITY` = 9.80665 m/s^2 (the thesis rounds 
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from inertia.core.errors import UnitError
+from inertia.core.errors import InertiaWarning, UnitError, ValidationError
+from inertia.core.masks import runs
 
 __all__ = [
+    "PHYSICAL_MAX",
     "SI_UNITS",
     "STANDARD_GRAVITY",
+    "STILL_GYRO_MAX",
+    "GyroStillCheck",
+    "beyond_physical_range",
+    "check_gyro_still",
     "check_plausible",
     "convert",
     "normalize_unit",
+    "row_norms",
     "si_unit_of",
     "to_si",
 ]
@@ -182,7 +192,7 @@ def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal") -> No
     arr = convert(values, u, si)
     if arr.ndim != 2 or arr.shape[0] == 0:
         return
-    norms = np.linalg.norm(arr, axis=1)
+    norms = row_norms(arr)
     norms = norms[np.isfinite(norms)]
     if norms.size == 0:
         return
@@ -200,12 +210,26 @@ def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal") -> No
         )
 
 
-# Largest magnitude a sample of each SI unit can physically have in a human-motion recording, generous by orders of
-# magnitude: only damaged data (a flipped exponent byte gives 1e34) goes past them. Readers refuse such samples.
-_PHYSICAL_MAX_ABS: dict[str, float] = {
-    "m/s^2": 1e5,  # 10,000 g; body-worn accelerometers saturate at 16-400 g
-    "rad/s": 1e4,  # MEMS gyroscopes saturate at 35-70 rad/s (2000-4000 deg/s)
-    "uT": 1e8,  # 100 T; the strongest continuous laboratory fields are 45 T, the Earth's about 50 uT
+def row_norms(values: ArrayLike) -> NDArray[np.float64]:
+    """Euclidean norm of each row of ``values`` (``(n, k)``, or ``(n,)`` for its absolute values), without overflow.
+
+    ``np.linalg.norm`` squares first, so a finite row of 1e200 gets norm inf; here each row is scaled by its
+    largest entry first. A row with a NaN or an infinite entry gets NaN or inf as usual.
+    """
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.ndim == 1:
+        return np.abs(arr)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        big = np.max(np.abs(arr), axis=1) if arr.shape[1] else np.zeros(arr.shape[0])
+        safe = np.where((big > 0) & np.isfinite(big), big, 1.0)
+        out = safe * np.sqrt(np.sum((arr / safe[:, None]) ** 2, axis=1))
+    return np.where(np.isfinite(big), out, big)
+
+
+PHYSICAL_MAX: dict[str, float] = {
+    "m/s^2": 1.0e4,  # about 1000 g; body-worn high-g accelerometers stop at 200-400 g
+    "rad/s": 1.0e3,  # 57,000 deg/s; the widest MEMS gyroscopes saturate near 70 rad/s (4000 deg/s)
+    "uT": 1.0e4,  # 100 gauss; magnetometers saturate at 0.8-5 mT, the Earth field is 25-65 uT
     "Pa": 1e9,  # 10 kbar
     "m": 1e8,  # more than the Earth's circumference (covers map coordinates in metres)
     "m/s": 3e8,  # the speed of light
@@ -213,6 +237,174 @@ _PHYSICAL_MAX_ABS: dict[str, float] = {
     "dBm": 300.0,  # received power; 100 dBm is already 10 MW
     "degC": 1e4,
 }
+"""Largest magnitude per SI unit that a sample of a human-motion recording can have (a component for readers,
+a vector norm for the orientation methods): far above every sensor's range, so only damaged data (a flipped
+exponent byte gives 1e34, a wrong scale) goes past it. Readers refuse such samples (``inertia.io._checks``);
+``estimate_orientation`` treats them as gaps (:func:`beyond_physical_range`). The one table of both."""
+
+
+def beyond_physical_range(values: ArrayLike, unit: str) -> NDArray[np.bool_]:
+    """Rows of ``values`` (``(n, 3)`` in ``unit``) whose norm exceeds :data:`PHYSICAL_MAX` (``(n,)`` bool).
+
+    Non-finite rows are not flagged (they are missing samples, handled as NaN); units without a known range
+    flag nothing.
+    """
+    u = normalize_unit(unit)
+    si = si_unit_of(u)
+    arr = np.asarray(values, dtype=np.float64)
+    if si not in PHYSICAL_MAX or arr.ndim != 2:
+        return np.zeros(arr.shape[:1], dtype=bool)
+    norms = row_norms(convert(arr, u, si))
+    return np.isfinite(norms) & (norms > PHYSICAL_MAX[si]) & np.all(np.isfinite(arr), axis=1)
+
+
+STILL_GYRO_MAX = 0.05
+"""Largest plausible bias (rad/s) a gyroscope reads at rest: the median over 1 s rest blocks of ``|mean ω|`` across
+gravity. Measured with :func:`check_gyro_still` (rest found from the accelerometer): 0.001-0.009 on BROAD's 17
+trials, up to 0.013 on HAPT (41), 0.030 on 80 DSADS recordings (215 sensors), 0.058 on RepoIMU's pendulum (no true
+rest: a slow swing keeps the accelerometer nearly constant; 2 of 92 exceed 0.05). The same data in deg/s declared as
+rad/s reads 57.3 times more: at least 0.059 (BROAD), 0.060, 0.27, 0.086. See ``docs/reliability.md``."""
+
+_DEG_PER_RAD = 180.0 / np.pi
+
+
+@dataclass(frozen=True)
+class GyroStillCheck:
+    """What :func:`check_gyro_still` measured: ``level`` is the median ``|ω|`` (rad/s, after converting the
+    declared unit) over ``still_s`` seconds (``samples`` samples) of rest; ``looks_like_deg_s`` when it exceeds
+    :data:`STILL_GYRO_MAX`, and then ``message`` says so (the text of the warning, for a reader's quirk notes)."""
+
+    name: str
+    level: float
+    still_s: float
+    samples: int
+    looks_like_deg_s: bool
+    message: str | None = None
+
+
+def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: float) -> NDArray[np.bool_]:
+    """Samples in blocks of ``window_s`` where every accelerometer axis varies by less than ``acc_std`` m/s^2 and
+    the mean is within 2 m/s^2 of g: rest, judged without the gyroscope (whose unit is the question)."""
+    n = acc.shape[0]
+    w = max(5, round(min(window_s * rate, n + 1)))
+    nb = n // w
+    still = np.zeros(n, dtype=bool)
+    if nb == 0:
+        return still
+    blocks = acc[: nb * w].reshape(nb, w, acc.shape[1])
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(blocks), axis=(1, 2))
+        quiet = np.all(np.std(blocks, axis=1) < acc_std, axis=1)
+        near_g = np.abs(row_norms(np.mean(blocks, axis=1)) - STANDARD_GRAVITY) < 2.0
+    still[: nb * w] = np.repeat(ok & quiet & near_g, w)
+    return still
+
+
+def _across_gravity(g: NDArray[np.float64], a: NDArray[np.float64], window_s: float,
+                    rate: float) -> NDArray[np.float64]:
+    """``ω`` without its component along gravity (the local mean of ``a`` over ``window_s``), ``(n, 3)``.
+
+    While the accelerometer holds still, a real rotation can only be about the vertical (a turn in place keeps
+    gravity fixed in the sensor frame); what the gyroscope reads across gravity is its bias and noise.
+    """
+    w = max(1, round(min(window_s * rate, a.shape[0])))
+    a0 = np.where(np.isfinite(a), a, 0.0)
+    c = np.cumsum(np.concatenate([np.zeros((1, 3)), a0]), axis=0)
+    idx = np.arange(a.shape[0])
+    lo, hi = np.clip(idx - w // 2, 0, a.shape[0]), np.clip(idx - w // 2 + w, 0, a.shape[0])
+    up = (c[hi] - c[lo]) / np.maximum(hi - lo, 1)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        up = up / row_norms(up)[:, None]
+        return g - np.sum(g * up, axis=1, keepdims=True) * up
+
+
+def check_gyro_still(
+    gyr: ArrayLike,
+    unit: str = "rad/s",
+    *,
+    rate: float,
+    still: ArrayLike | None = None,
+    acc: ArrayLike | None = None,
+    acc_unit: str = "m/s^2",
+    name: str = "gyr",
+    min_still_s: float = 2.0,
+    window_s: float = 1.0,
+    acc_std: float = 0.15,
+    warn: bool = True,
+) -> GyroStillCheck | None:
+    """Check a gyroscope's reading at rest against its declared unit: catch deg/s data declared as rad/s.
+
+    Parameters
+    ----------
+    gyr : array_like, shape (n, 3)
+        Angular rate in ``unit`` (any unit convertible to rad/s; others are not checked).
+    rate : float
+        Sampling rate, Hz.
+    still : array_like of bool, shape (n,), optional
+        The rest phase, e.g. a dataset's annotation (BROAD's ``~movement``).
+    acc : array_like, shape (n, 3), optional
+        Specific force in ``acc_unit``. Without ``still``, rest is found from it: blocks of ``window_s`` s where
+        each axis varies by less than ``acc_std`` m/s^2 (std) and the mean norm is within 2 m/s^2 of g. With it,
+        only the rate across gravity counts (a turn in place about the vertical keeps the accelerometer still).
+    min_still_s : float
+        Rest needed to judge, s.
+    warn : bool
+        Emit an :class:`InertiaWarning` when the reading looks like deg/s.
+
+    Returns
+    -------
+    GyroStillCheck or None
+        ``level`` is the median over the ``window_s`` rest blocks of ``|mean ω|`` (rad/s as declared): the bias
+        the gyroscope reads at rest, oscillations and noise averaged out. Above :data:`STILL_GYRO_MAX` the data
+        looks like deg/s. ``None`` when there is too little rest to judge (or the unit is not an angular rate).
+
+    Notes
+    -----
+    This catches what the median check of :func:`check_plausible` misses: deg/s data of slow motion, whose median
+    ``|ω|`` stays below 15 "rad/s". It cannot catch a recording without rest, nor a deg/s gyroscope whose bias is
+    below ~0.05 deg/s (calibrated out); a rad/s gyroscope with a bias above ~2.9 deg/s is reported too (the
+    message gives both readings), and so is slow rotation across gravity that barely moves the accelerometer.
+    """
+    u = normalize_unit(unit)
+    if si_unit_of(u) != "rad/s":
+        return None
+    g = convert(gyr, u, "rad/s")
+    if g.ndim != 2 or g.shape[0] == 0 or g.shape[1] != 3:
+        return None
+    if isinstance(rate, bool) or not (np.isfinite(rate) and rate > 0):
+        raise ValidationError(f"rate must be a finite positive number of Hz, got {rate!r}")
+    if still is None and acc is None:
+        raise ValidationError("check_gyro_still needs still= (a rest mask) or acc= (to find rest)")
+    vec = g
+    if acc is not None:
+        a = convert(acc, normalize_unit(acc_unit), "m/s^2")
+        if a.shape != g.shape:
+            raise ValidationError(f"acc has shape {a.shape}, {name} has {g.shape}")
+        vec = _across_gravity(g, a, window_s, float(rate))
+    if still is not None:
+        mask = np.asarray(still, dtype=bool).reshape(-1)
+        if mask.shape[0] != g.shape[0]:
+            raise ValidationError(f"still has {mask.shape[0]} samples, {name} has {g.shape[0]}")
+    else:
+        mask = _acc_still(a, float(rate), window_s, acc_std)
+    w = max(5, round(min(window_s * rate, g.shape[0] + 1)))
+    ok = mask & np.all(np.isfinite(vec), axis=1)
+    means = [vec[lo: lo + (hi - lo) // w * w].reshape(-1, w, 3).mean(axis=1) for lo, hi in runs(ok, min_length=w)]
+    n_blocks = sum(m.shape[0] for m in means)
+    if n_blocks == 0 or n_blocks * w < min_still_s * rate:
+        return None
+    level = float(np.median(row_norms(np.concatenate(means))))
+    still_s = n_blocks * w / rate
+    bad = level > STILL_GYRO_MAX
+    msg = None
+    if bad:
+        msg = (f"{name}: at rest ({still_s:.1f} s) it reads {level:.3g} rad/s as declared ({unit!r}; the median bias "
+               f"over {n_blocks} rest blocks); a still gyroscope in rad/s reads under {STILL_GYRO_MAX}. It looks like "
+               f"deg/s (then a bias of {level / _DEG_PER_RAD:.3g} rad/s): declare it 'deg/s', or it is a rad/s "
+               f"gyroscope with a bias of {level * _DEG_PER_RAD:.3g} deg/s")
+        if warn:
+            warnings.warn(msg, InertiaWarning, stacklevel=2)
+    return GyroStillCheck(name, level, float(still_s), int(n_blocks * w), bool(bad), msg)
 
 
 def physical_limit(unit: str) -> float | None:
@@ -223,5 +415,5 @@ def physical_limit(unit: str) -> float | None:
     """
     u = normalize_unit(unit)
     si, factor = _FACTORS[u]
-    top = _PHYSICAL_MAX_ABS.get(si)
+    top = PHYSICAL_MAX.get(si)
     return None if top is None else top / factor

@@ -2,8 +2,8 @@
 
 - ``+inf``/``-inf`` is refused: a :class:`~inertia.core.errors.FileFormatError` naming the file, the field or
   channel, the first bad sample (0-based) and, for text files, its line.
-- A finite value beyond what its unit can physically be (:func:`inertia.core.units.physical_limit`: 1e5 m/s^2,
-  1e4 rad/s, 1e8 m, ...) is refused the same way: it is damaged data (a flipped exponent byte gives 1e34), not a
+- A finite value beyond what its unit can physically be (:func:`inertia.core.units.physical_limit`: 1e4 m/s^2,
+  1e3 rad/s, 1e8 m, ...) is refused the same way: it is damaged data (a flipped exponent byte gives 1e34), not a
   measurement. Units without a bound (``"1"``, ``"a.u."``) are not checked.
 - NaN is kept only where the format uses it for a missing sample (the reader says so with ``missing``); the
   NaN samples are counted per channel in one :class:`~inertia.core.errors.InertiaWarning` and one note in
