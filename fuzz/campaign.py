@@ -76,12 +76,12 @@ def rerun(case_id: str, seed: int) -> int:
     case = case_by_id(SPECS[fmt], seed, case_id)
     with tempfile.TemporaryDirectory() as d:
         seed_case = case_by_id(SPECS[fmt], seed, f"{fmt}:000")
-        from fuzz.worker import _seed
-
-        seed_info = _seed(fmt, write_case(seed_case, Path(d) / "seed") / case.main)
+        seed_rec = classify(fmt, write_case(seed_case, Path(d) / "seed") / case.main, None)
+        seed_info = (seed_rec["digest"], set(seed_rec["all_quirks"])) if "digest" in seed_rec else None
         path = write_case(case, Path(d) / "case") / case.main
         print(f"case {case.id}: {case.mutation} ({path.stat().st_size} bytes in {case.main})")
         rec = classify(fmt, path, seed_info)
+        rec.pop("digest", None)
         print(json.dumps(rec, indent=1))
         if rec["outcome"] == "raw-error":
             SPECS[fmt].read(path)

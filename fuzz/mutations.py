@@ -18,10 +18,11 @@ import zipfile
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from fuzz.seeds import FormatSpec, Files
+from fuzz.seeds import Files, FormatSpec
 
 __all__ = ["EXTRA", "Case", "case_by_id", "cases"]
 
@@ -46,9 +47,10 @@ class Case:
     files: Files
     preserving: bool = False
     nonfinite: bool = False
+    special: str | None = None  # "fifo" or "zero": main is made a FIFO, or a symlink to /dev/zero, not a file
 
 
-Mutant = tuple[str, bytes, dict[str, bool]]  # (mutation label, new bytes of main, flags)
+Mutant = tuple[str, bytes, dict[str, Any]]  # (mutation label, new bytes of main, flags)
 
 
 # ---- generic byte and text mutations ------------------------------------------------------------------------
@@ -416,13 +418,16 @@ def cases(spec: FormatSpec, seed: int, n: int, *, seed_files: Files | None = Non
     mutants = _structured(data, _rng(seed, spec.name, "structured"))
     for name in spec.extra:
         mutants += EXTRA[name](spec, data, _rng(seed, spec.name, name))
-    i = len(mutants)
-    while len(mutants) < n:
+    i = n_fixed = len(mutants)
+    while len(mutants) + 2 < n:
         label, new = _random_ops(data, _rng(seed, spec.name, f"random{i}"), spec.text)
         mutants.append((label, new, {}))
         i += 1
+    # after the fixed cases, two that are not files at all: a FIFO with no writer, a link to an endless device
+    mutants[n_fixed:n_fixed] = [(f"special:{sp}", data, {"special": sp}) for sp in ("fifo", "zero")]
     return [Case(f"{spec.name}:{k:03d}", spec.name, label, spec.main, {**files, spec.main: new},
-                 preserving=flags.get("preserving", False), nonfinite=flags.get("nonfinite", False))
+                 preserving=flags.get("preserving", False), nonfinite=flags.get("nonfinite", False),
+                 special=flags.get("special"))
             for k, (label, new, flags) in enumerate(mutants)]
 
 

@@ -47,7 +47,12 @@ def write_case(case: Case, folder: Path) -> Path:
     for rel, data in case.files.items():
         p = folder / rel
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_bytes(data)
+        if rel == case.main and case.special == "fifo":
+            os.mkfifo(p)
+        elif rel == case.main and case.special == "zero":
+            p.symlink_to("/dev/zero")
+        else:
+            p.write_bytes(data)
     return folder
 
 
@@ -71,7 +76,7 @@ class _Worker:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
         env["INERTIA_FUZZ_AS_BYTES"] = str(int(4 * self.limits.rss_limit_mb * 2**20))
-        self.log = open(self.log_path, "ab")  # noqa: SIM115 - lives as long as the worker
+        self.log = open(self.log_path, "ab")
         self.proc = subprocess.Popen([sys.executable, "-m", "fuzz.worker", *self.plugins], cwd=ROOT, env=env,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log)
         ready = self._reply(60.0, count=False)
@@ -147,14 +152,14 @@ class Supervisor:
     progress : called with ``(done, total)`` after each case.
     """
 
-    def __init__(self, workdir: Path, limits: Limits = Limits(), *, jobs: int = 1, plugins: Iterable[str] = (),
+    def __init__(self, workdir: Path, limits: Limits | None = None, *, jobs: int = 1, plugins: Iterable[str] = (),
                  progress: Callable[[int, int], None] | None = None) -> None:
-        self.workdir, self.limits, self.jobs = Path(workdir), limits, max(1, jobs)
+        self.workdir, self.limits, self.jobs = Path(workdir), limits or Limits(), max(1, jobs)
         self.plugins, self.progress = list(plugins), progress
 
     def run(self, cases: list[Case], seeds: dict[str, Case]) -> list[dict[str, Any]]:
         """Run every case (``seeds``: the seed case of each format, compared with); one record per case, in order."""
-        seed_dirs = {f: write_case(c, self.workdir / f / "seed") for f, c in seeds.items()}
+        known = self._seed_reads(seeds)
         todo: queue.Queue[tuple[int, Case]] = queue.Queue()
         for item in enumerate(cases):
             todo.put(item)
@@ -172,7 +177,9 @@ class Supervisor:
                         return
                     folder = write_case(case, self.workdir / case.format / f"{i:04d}")
                     rec = worker.run({"id": case.id, "format": case.format, "dir": str(folder), "main": case.main,
-                                      "seed_dir": str(seed_dirs[case.format])})
+                                      "seed": known.get(case.format)})
+                    rec.pop("digest", None)
+                    rec.pop("all_quirks", None)
                     records[i] = {"id": case.id, "format": case.format, "mutation": case.mutation,
                                   "preserving": case.preserving, "nonfinite": case.nonfinite, **rec}
                     with lock:
@@ -189,12 +196,28 @@ class Supervisor:
             t.join()
         return [r for r in records if r is not None]
 
+    def _seed_reads(self, seeds: dict[str, Case]) -> dict[str, tuple[str, list[str]] | None]:
+        """What each format's seed reads as (digest, quirks), read first in a worker of its own; None for a seed
+        that does not read (its cases then count as read-different, and the seed case shows why)."""
+        worker = _Worker(self.plugins, self.limits, self.workdir / "seeds.log")
+        known: dict[str, tuple[str, list[str]] | None] = {}
+        try:
+            for fmt, case in seeds.items():
+                folder = write_case(case, self.workdir / fmt / "seed")
+                rec = worker.run({"id": case.id, "format": fmt, "dir": str(folder), "main": case.main, "seed": None})
+                known[fmt] = (rec["digest"], rec["all_quirks"]) if "digest" in rec else None
+        finally:
+            worker.stop()
+        return known
+
 
 def _suspect(r: dict[str, Any]) -> str | None:
     """Why an outcome that is not a failure still looks wrong, or None."""
     o = r["outcome"]
     if o == "refused" and not r.get("names_file"):
         return "refusal does not name the file"
+    if o == "refused" and "allow_pickle" in r.get("message", ""):
+        return "numpy's allow_pickle hint reaches the user"
     if r["preserving"] and o not in ("read-identical", "read-quirk"):
         return "a change that keeps the data was not read as the seed"
     if r["nonfinite"] and o in ("read-identical", "read-different"):

@@ -321,7 +321,8 @@ def xdf_bytes(n: int = 40, rate: float = 100.0, *, srate: str | None = None, cha
               f"</last_timestamp><sample_count>{n}</sample_count></info>").encode()
     return b"".join([
         b"XDF:", _chunk(1, b'<?xml version="1.0"?><info><version>1.0</version></info>'),
-        _xdf_header(1, "IMU", "IMU", channel_count, rate if srate is None else srate, "float32", ["g"] * 3 + ["deg/s"] * 3),
+        _xdf_header(1, "IMU", "IMU", channel_count, rate if srate is None else srate, "float32",
+                    ["g"] * 3 + ["deg/s"] * 3),
         _xdf_header(2, "Markers", "Markers", 1, 0, "string", [""]),
         _chunk(3, body), _chunk(3, marks), _chunk(5, _XDF_BOUNDARY),
         _chunk(4, struct.pack("<I", 1) + struct.pack("<dd", 10.0, 0.0)),

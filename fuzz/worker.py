@@ -104,7 +104,8 @@ def read(spec_name: str, path: Path) -> tuple[Any, list[warnings.WarningMessage]
 
 def classify(spec_name: str, path: Path, seed: tuple[str, set[str]] | None) -> dict[str, Any]:
     """Read ``path`` and say how it ended: ``refused``, ``read-identical``/``read-different`` (against the seed's
-    ``(digest, quirks)``), ``read-quirk`` or ``raw-error``, with the exception, message and where it was raised."""
+    ``(digest, quirks)``), ``read-quirk`` or ``raw-error``, with the exception, message and where it was raised;
+    a read also gives its ``digest`` and ``all_quirks`` (what a seed's read is compared with)."""
     from inertia.core.errors import InertiaError, InertiaWarning
 
     rec: dict[str, Any] = {}
@@ -117,13 +118,16 @@ def classify(spec_name: str, path: Path, seed: tuple[str, set[str]] | None) -> d
         return {"outcome": "refused", "exception": type(exc).__name__, "message": msg[:400],
                 "names_file": str(path) in msg or path.name in msg,
                 "unrecognised": "no reader recognises" in msg}
-    except BaseException as exc:  # noqa: BLE001 - anything else is exactly what the campaign looks for
+    except BaseException as exc:
         return {"outcome": "raw-error", "exception": type(exc).__name__, "message": str(exc)[:400],
                 "where": _where(exc)}
     ours = [w for w in caught if issubclass(w.category, InertiaWarning)]
     raw = [f"{w.category.__name__}: {w.message}"[:200] for w in caught if not issubclass(w.category, InertiaWarning)]
-    new_quirks = sorted(set(_quirks(result)) - (seed[1] if seed else set()))
-    same = seed is not None and digest(result) == seed[0]
+    quirks = _quirks(result)
+    new_quirks = sorted(set(quirks) - (seed[1] if seed else set()))
+    rec["digest"] = digest(result)
+    rec["all_quirks"] = sorted(set(quirks))
+    same = seed is not None and rec["digest"] == seed[0]
     rec["same_as_seed"] = same
     if ours or new_quirks:
         rec["outcome"] = "read-quirk"
@@ -135,24 +139,11 @@ def classify(spec_name: str, path: Path, seed: tuple[str, set[str]] | None) -> d
     return rec
 
 
-_SEEDS: dict[str, tuple[str, set[str]] | None] = {}
-
-
-def _seed(spec_name: str, seed_path: Path) -> tuple[str, set[str]] | None:
-    if spec_name not in _SEEDS:
-        try:
-            result, _ = read(spec_name, seed_path)
-            _SEEDS[spec_name] = (digest(result), set(_quirks(result)))
-        except Exception:  # a broken seed shows as read-different everywhere and as the seed case's outcome
-            _SEEDS[spec_name] = None
-    return _SEEDS[spec_name]
-
-
 def run_case(req: dict[str, Any]) -> dict[str, Any]:
-    """Run one request of the supervisor: ``{"id", "format", "dir", "main", "seed_dir"}``."""
+    """Run one request of the supervisor: ``{"id", "format", "dir", "main", "seed": [digest, quirks] | None}``."""
     t0 = time.perf_counter()
-    seed = _seed(req["format"], Path(req["seed_dir"]) / req["main"])
-    rec = classify(req["format"], Path(req["dir"]) / req["main"], seed)
+    seed = req.get("seed")
+    rec = classify(req["format"], Path(req["dir"]) / req["main"], (seed[0], set(seed[1])) if seed else None)
     rec["seconds"] = round(time.perf_counter() - t0, 3)
     return rec
 
@@ -168,7 +159,7 @@ def main(argv: list[str]) -> None:
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     load_plugins(argv)
-    import inertia.body  # noqa: F401  (the imports every reader needs, before the first case's clock starts)
+    import inertia.body
     import inertia.io.open  # noqa: F401
 
     proto.write(json.dumps({"ready": os.getpid()}) + "\n")
