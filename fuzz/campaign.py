@@ -56,8 +56,9 @@ def markdown(report: dict[str, Any], max_listed: int = 60) -> str:
               f"{report['seed']} --case ID`)", ""]
     for r in s["failures"][:max_listed]:
         where = f" ({r['where']})" if r.get("where") else ""
-        lines.append(f"- `{r['id']}` {r['mutation']}: **{r['outcome']}** {r['exception']}: "
-                     f"{r['message'][:160]!s}{where}".replace("\n", " "))
+        msg = f": {r['message'][:160]}" if r.get("message") else ""
+        lines.append(f"- `{r['id']}` {r['mutation']}: **{r['outcome']}** {r['exception']}{msg}{where}"
+                     .replace("\n", " "))
     if len(s["failures"]) > max_listed:
         lines.append(f"- ... {len(s['failures']) - max_listed} more in the JSON")
     lines += ["", f"### Suspect cases ({len(s['suspects'])}: not failures, but look wrong)", ""]

@@ -47,6 +47,7 @@ class Case:
     files: Files
     preserving: bool = False
     nonfinite: bool = False
+    invalid: bool = False  # the format forbids what it wrote (time as strings, a rate of 1e300): reading it is wrong
     special: str | None = None  # "fifo" or "zero": main is made a FIFO, or a symlink to /dev/zero, not a file
 
 
@@ -206,7 +207,7 @@ def _mat(spec: FormatSpec, data: bytes, rng: random.Random, what: str) -> list[M
         for v in (0.0, -1.0, np.nan, 1e300):
             c = broad_fields()
             c["sampling_rate"] = np.array([[v]])
-            out.append((f"mat_bad_rate:{v}", _savemat(c), {}))
+            out.append((f"mat_bad_rate:{v}", _savemat(c), {"invalid": True}))
     return out
 
 
@@ -234,7 +235,7 @@ def _xdf(spec: FormatSpec, data: bytes, rng: random.Random, what: str) -> list[M
     if what == "huge_count":
         return [("xdf_huge_count:1e11", xdf_bytes(declared_samples=HUGE), {})]
     if what == "bad_rate":
-        return [(f"xdf_bad_rate:{r}", xdf_bytes(srate=r), {}) for r in ("nan", "inf", "-100", "1e300")]
+        return [(f"xdf_bad_rate:{r}", xdf_bytes(srate=r), {"invalid": True}) for r in ("nan", "inf", "-100", "1e300")]
     return [(f"xdf_nonfinite:{v}", xdf_bytes(value=(9, 3, v)), {"nonfinite": True}) for v in (np.inf, 3e34)]
 
 
@@ -366,7 +367,7 @@ def _parquet(spec: FormatSpec, data: bytes, rng: random.Random, what: str) -> li
     if what == "string_time":
         i = table.column_names.index("time")
         t = table.set_column(i, "time", pa.array([f"{x:.3f}" for x in table.column("time").to_pylist()]))
-        return [("pq_string_time", write(t), {})]
+        return [("pq_string_time", write(t), {"invalid": True})]
     out = []
     col = next(c for c in table.column_names if c != "time")
     for v in (np.inf, np.nan, 1e34):
@@ -391,7 +392,8 @@ EXTRA: dict[str, Callable[[FormatSpec, bytes, random.Random], list[Mutant]]] = {
         d, b"CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT Head",
         b"CHANNELS 1000000000 Zrotation Xrotation Yrotation\n    JOINT Head"), {})],
     "bvh_zero_frame_time": lambda s, d, r: [(f"bvh_frame_time:{v.decode()}", _sub(d, b"Frame Time: 0.0333333",
-                                                                                  b"Frame Time: " + v), {})
+                                                                                  b"Frame Time: " + v),
+                                             {"invalid": True})
                                             for v in (b"0", b"nan", b"-1")],
     "mat_nonfinite": _named(_mat, "nonfinite"), "mat_bad_rate": _named(_mat, "bad_rate"),
     "c3d_huge_counts": _named(_c3d, "huge_counts"), "c3d_nonfinite": _named(_c3d, "nonfinite"),
@@ -427,7 +429,7 @@ def cases(spec: FormatSpec, seed: int, n: int, *, seed_files: Files | None = Non
     mutants[n_fixed:n_fixed] = [(f"special:{sp}", data, {"special": sp}) for sp in ("fifo", "zero")]
     return [Case(f"{spec.name}:{k:03d}", spec.name, label, spec.main, {**files, spec.main: new},
                  preserving=flags.get("preserving", False), nonfinite=flags.get("nonfinite", False),
-                 special=flags.get("special"))
+                 invalid=flags.get("invalid", False), special=flags.get("special"))
             for k, (label, new, flags) in enumerate(mutants)]
 
 

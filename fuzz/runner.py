@@ -181,7 +181,8 @@ class Supervisor:
                     rec.pop("digest", None)
                     rec.pop("all_quirks", None)
                     records[i] = {"id": case.id, "format": case.format, "mutation": case.mutation,
-                                  "preserving": case.preserving, "nonfinite": case.nonfinite, **rec}
+                                  "preserving": case.preserving, "nonfinite": case.nonfinite, "invalid": case.invalid,
+                                  **rec}
                     with lock:
                         done[0] += 1
                         if self.progress:
@@ -220,6 +221,8 @@ def _suspect(r: dict[str, Any]) -> str | None:
         return "numpy's allow_pickle hint reaches the user"
     if r["preserving"] and o not in ("read-identical", "read-quirk"):
         return "a change that keeps the data was not read as the seed"
+    if r.get("invalid") and o.startswith("read"):
+        return "input the format forbids was read"
     if r["nonfinite"] and o in ("read-identical", "read-different"):
         return "non-finite or implausible value read without a quirk note"
     if r.get("raw_warnings"):
