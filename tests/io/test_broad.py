@@ -94,13 +94,16 @@ def test_wrong_shapes_and_values(tmp_path):
 def test_non_unit_quaternion_is_a_handled_quirk(tmp_path):
     q = _fields()["opt_quat"]
     q[7] *= 2.0
-    q[8] = 1e200  # the norm overflows: still not unit norm, and no RuntimeWarning
+    q[8] = 50.0
     p = _write(tmp_path, opt_quat=q)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         with pytest.warns(InertiaWarning, match="2 opt_quat rows not unit norm"):
             s = read_broad_trial(p)
     assert np.isnan(s["opt.quat"][7:9]).all() and s.metadata["quirks"]
+    q[8] = 1e200  # beyond any value a quaternion component can have: damage, refused (docs/reliability.md)
+    with pytest.raises(FileFormatError, match=r"sample 8, component 0 is 1e\+200"):
+        read_broad_trial(_write(tmp_path, "02_undisturbed_x.mat", opt_quat=q))
 
 
 def test_can_read_never_raises(tmp_path):

@@ -53,8 +53,8 @@ def test_check_samples_keeps_missing_nan_and_counts_it():
     v = np.array([[1.0, np.nan], [np.nan, np.nan], [2.0, 3.0]])
     assert check_samples("f", "c", v, "m", missing=True) == 2
     assert check_samples("f", "c", np.full(4, 5e3), "uT") == 0  # 5 mT: a magnetometer at saturation
-    assert check_samples("f", "c", np.full(3, 1e30), "a.u.") == 0  # no physical unit: no bound
-    assert physical_limit("1") is None and physical_limit("cm") == pytest.approx(1e10)
+    assert check_samples("f", "c", np.full(3, 1e14), "a.u.") == 0  # no physical unit: bounded far above raw counts
+    assert physical_limit("1") == 1e15 and physical_limit("cm") == pytest.approx(1e10)
 
 
 def test_check_channels_notes_missing_once(tmp_path):

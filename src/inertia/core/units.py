@@ -34,6 +34,7 @@ from inertia.core.masks import runs
 
 __all__ = [
     "PHYSICAL_MAX",
+    "RATE_RANGE_HZ",
     "SI_UNITS",
     "STANDARD_GRAVITY",
     "STILL_GYRO_MAX",
@@ -236,11 +237,19 @@ PHYSICAL_MAX: dict[str, float] = {
     "rad": 1e6,  # about 160,000 turns of an unwrapped angle
     "dBm": 300.0,  # received power; 100 dBm is already 10 MW
     "degC": 1e4,
+    "a.u.": 1e15,  # no physical unit: no raw count of a sensor's converter (at most 32 bits) comes near it
+    "1": 1e15,
 }
 """Largest magnitude per SI unit that a sample of a human-motion recording can have (a component for readers,
 a vector norm for the orientation methods): far above every sensor's range, so only damaged data (a flipped
 exponent byte gives 1e34, a wrong scale) goes past it. Readers refuse such samples (``inertia.io._checks``);
 ``estimate_orientation`` treats them as gaps (:func:`beyond_physical_range`). The one table of both."""
+
+
+RATE_RANGE_HZ: tuple[float, float] = (1e-6, 1e7)
+"""Sampling rates a recording can declare (Hz): one sample in 11.6 days to 10 MHz (IMUs run at up to a few kHz,
+optical mocap at up to 2 kHz, the audio or EEG streams of an XDF file at up to about 100 kHz). A rate outside is
+damage (``1e300``), refused by every reader (``inertia.io._checks.check_rate``)."""
 
 
 def beyond_physical_range(values: ArrayLike, unit: str) -> NDArray[np.bool_]:

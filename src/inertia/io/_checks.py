@@ -4,7 +4,10 @@
   channel, the first bad sample (0-based) and, for text files, its line.
 - A finite value beyond what its unit can physically be (:func:`inertia.core.units.physical_limit`: 1e4 m/s^2,
   1e3 rad/s, 1e8 m, ...) is refused the same way: it is damaged data (a flipped exponent byte gives 1e34), not a
-  measurement. Units without a bound (``"1"``, ``"a.u."``) are not checked.
+  measurement. A channel without a physical unit (``"a.u."``, ``"1"``) is bounded by 1e15, above any raw count of
+  a sensor's converter.
+- A declared sampling rate outside :data:`inertia.core.units.RATE_RANGE_HZ` (1e-6 to 1e7 Hz) is refused
+  (:func:`check_rate`).
 - NaN is kept only where the format uses it for a missing sample (the reader says so with ``missing``); the
   NaN samples are counted per channel in one :class:`~inertia.core.errors.InertiaWarning` and one note in
   ``metadata["quirks"]``. Elsewhere NaN is refused like inf.
@@ -26,7 +29,7 @@ from inertia.core import units
 from inertia.core.errors import FileFormatError, InertiaWarning
 from inertia.core.stream import Channel
 
-__all__ = ["check_channels", "check_samples", "note_missing"]
+__all__ = ["check_channels", "check_rate", "check_samples", "note_missing"]
 
 
 def _where(row: int, col: int, width: int, first_line: int | None) -> tuple[str, int | None]:
@@ -121,3 +124,14 @@ def check_channels(
     if quirks is not None:
         note_missing(path, counts, quirks, stacklevel=stacklevel)
     return counts
+
+
+def check_rate(path: str | PathLike[str] | None, field: str, rate: float, *, line: int | None = None) -> float:
+    """``rate`` (Hz, as the file declares it) when it is a finite number within
+    :data:`inertia.core.units.RATE_RANGE_HZ`; otherwise a :class:`FileFormatError` naming ``field``."""
+    lo, hi = units.RATE_RANGE_HZ
+    r = float(rate)
+    if not (lo <= r <= hi):
+        raise FileFormatError(path, f"sampling rate {r:g} Hz is outside what a recording can have "
+                              f"({lo:g} to {hi:g} Hz): damaged data?", line=line, field=field)
+    return r

@@ -35,7 +35,7 @@ import numpy as np
 
 from inertia.core.errors import FileFormatError, InertiaWarning
 from inertia.core.stream import Channel, SensorStream
-from inertia.io._checks import check_samples, note_missing
+from inertia.io._checks import check_rate, check_samples, note_missing
 from inertia.io._mat import MatFile, is_mat5
 
 __all__ = ["BROAD_RATE_HZ", "can_read", "read_broad_trial"]
@@ -87,7 +87,7 @@ def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
     quat = mat.array("opt_quat", ("n", 4))
     pos = mat.array("opt_pos", ("n", 3))
     movement = mat.array("movement", ("n", 1))[:, 0]
-    rate = mat.scalar("sampling_rate", positive=True)
+    rate = check_rate(path, "sampling_rate", mat.scalar("sampling_rate", positive=True))
     if not np.all(np.isin(movement[np.isfinite(movement)], (0.0, 1.0))) or not np.all(np.isfinite(movement)):
         raise FileFormatError(path, "expected only 0/1 values", field="movement")
 

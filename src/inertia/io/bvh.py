@@ -49,7 +49,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from inertia.core import units
 from inertia.core.errors import FileFormatError
+from inertia.io._checks import check_rate
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["CHANNEL_NAMES", "BvhData", "can_read", "parse_bvh", "read_bvh"]
@@ -363,6 +365,7 @@ def parse_bvh(text: str, *, path: str | PathLike[str] | None = None) -> BvhData:
     if not (np.isfinite(frame_time) and frame_time > 0):
         raise FileFormatError(p, f"Frame Time must be a positive number of seconds, found {frame_time}",
                               line=tl, field="Frame Time")
+    check_rate(p, "Frame Time", 1.0 / frame_time, line=tl)
     n_left = len(lines) - tl
     if n_frames > n_left:
         raise FileFormatError(p, f"truncated file: header says Frames: {n_frames} but only {n_left} line(s) follow "
@@ -435,6 +438,7 @@ def _parse_frames(
     if arr is not None and arr.shape == (n_frames, n_ch):
         if np.isinf(arr).any():
             _refuse_inf(p, arr, frame_lines, first_line, labels)
+        _refuse_impossible(p, arr, frame_lines, first_line, labels)
         return arr
     _diagnose_frames(p, "\n".join(frame_lines), first_line, n_frames, labels)
     raise FileFormatError(p, "frame block could not be read", line=first_line)  # pragma: no cover
@@ -455,6 +459,40 @@ def _refuse_inf(p: Path | None, arr: NDArray[np.float64], frame_lines: list[str]
             if k == row:
                 raise FileFormatError(p, _INF_REASON.format(t=toks[col], k=row + 1), line=ln, field=labels[col])
     raise FileFormatError(p, f"infinite value in frame {row + 1}", field=labels[col])  # pragma: no cover
+
+
+# The largest |value| a channel can hold: positions in the file's length unit (cm here, but m or mm elsewhere,
+# so the bound is that of core.units.PHYSICAL_MAX["m"] in mm) and rotations in degrees (PHYSICAL_MAX["rad"]).
+_MAX_POSITION = units.physical_limit("mm")
+_MAX_ROTATION_DEG = units.physical_limit("deg")
+
+
+def _refuse_impossible(p: Path | None, arr: NDArray[np.float64], frame_lines: list[str], first_line: int,
+                       labels: list[str]) -> None:
+    """Refuse a finite value beyond what its channel can physically be (a flipped exponent gives 1e34): the same
+    policy as every reader (``inertia.io._checks``), with the line of the frame."""
+    limits = np.array([_MAX_ROTATION_DEG if lb.endswith("rotation") else _MAX_POSITION for lb in labels])
+    with np.errstate(invalid="ignore"):
+        bad = np.abs(arr) > limits
+    if not bad.any():
+        return
+    row, col = (int(x) for x in np.argwhere(bad)[0])
+    line = first_line + _nonblank_index(frame_lines, row)
+    unit = "deg" if labels[col].endswith("rotation") else "length unit"
+    raise FileFormatError(p, f"value {arr[row, col]:.6g} in frame {row + 1} is beyond what a BVH channel can "
+                          f"physically be (|value| <= {limits[col]:.3g} {unit}): damaged data?", line=line,
+                          field=labels[col])
+
+
+def _nonblank_index(frame_lines: list[str], row: int) -> int:
+    """The offset in ``frame_lines`` of the ``row``-th non-blank line (blank lines are not frames)."""
+    k = -1
+    for i, line in enumerate(frame_lines):
+        if line.split():
+            k += 1
+            if k == row:
+                return i
+    return len(frame_lines) - 1
 
 
 def _diagnose_frames(p: Path | None, block_text: str, first_line: int, n_frames: int, labels: list[str]) -> None:

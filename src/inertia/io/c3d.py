@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from inertia.core import units
 from inertia.core.errors import FileFormatError, InertiaWarning, UnitError, ValidationError
 from inertia.core.stream import Channel, SensorStream
-from inertia.io._checks import check_samples, note_missing
+from inertia.io._checks import check_rate, check_samples, note_missing
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["MarkerSet", "can_read", "check_c3d_structure", "read_c3d"]
@@ -370,6 +370,7 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
         rate = float(c["header"]["points"].get("frame_rate", 0.0))
     if not (math.isfinite(rate) and rate > 0):
         raise FileFormatError(path, f"point frame rate must be positive, got {rate}", field="POINT:RATE")
+    check_rate(path, "POINT:RATE", rate)
 
     points = np.asarray(c["data"]["points"], dtype=np.float64)
     if points.ndim != 3 or points.shape[0] < 3:

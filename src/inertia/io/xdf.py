@@ -200,6 +200,10 @@ def _stream_header(root: ET.Element, sid: int) -> dict[str, Any]:
                    f"stream {sid} nominal_srate") from None
     if not (np.isfinite(srate) and srate >= 0):
         raise _Bad(f"stream {sid}: nominal_srate {srate} must be >= 0", f"stream {sid} nominal_srate")
+    lo, hi = units.RATE_RANGE_HZ
+    if srate and not lo <= srate <= hi:  # 0 is XDF's irregular stream
+        raise _Bad(f"stream {sid}: nominal_srate {srate:g} Hz is outside what a recording can have ({lo:g} to "
+                   f"{hi:g} Hz, or 0 for an irregular stream): damaged data?", f"stream {sid} nominal_srate")
     if text("name") is None:  # pyxdf cannot read such a stream either
         raise _Bad(f"stream {sid}: the StreamHeader has no name", f"stream {sid} name")
     return {"format": fmt, "channels": nch, "srate": srate}
