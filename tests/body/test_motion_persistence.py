@@ -188,7 +188,7 @@ def test_header_that_is_not_a_json_object(tmp_path, saved, text):
     _, p = saved
     members = _members(p)
     members["header.npy"] = _npy(np.frombuffer(text, dtype=np.uint8))
-    with pytest.raises(FileFormatError, match="header (is not valid JSON|must be a JSON object)") as ei:
+    with pytest.raises(FileFormatError, match="header.* (is not valid UTF-8 JSON|must be a JSON object)") as ei:
         Motion.load(_rezip(tmp_path / "h.npz", members))
     assert ei.value.field == "header"
 
@@ -198,7 +198,7 @@ def test_member_shapes_and_dtypes_are_checked(tmp_path, saved):
     cases = {
         "positions.npy": (np.zeros((12, 15, 4)), "positions", r"positions must be floats of shape \(12, 15, 3\)"),
         "time.npy": (np.arange(12), "time", "time must be floats"),
-        "orientations.npy": (np.zeros((12, 15, 4), dtype="U1"), "orientations", "must be floats"),
+        "orientations.npy": (np.zeros((12, 15, 4), dtype="U1"), "orientations", "only plain numeric arrays"),
     }
     for member, (arr, field, match) in cases.items():
         members = _members(p)
@@ -208,7 +208,7 @@ def test_member_shapes_and_dtypes_are_checked(tmp_path, saved):
         assert ei.value.field == field
     members = _members(p)
     del members["time.npy"]
-    with pytest.raises(FileFormatError, match="member 'time' is missing") as ei:
+    with pytest.raises(FileFormatError, match=r"member time\.npy is missing") as ei:
         Motion.load(_rezip(tmp_path / "missing.npz", members))
     assert ei.value.field == "time"
 
@@ -243,7 +243,7 @@ def test_huge_declared_shapes_are_refused_before_allocating(tmp_path, saved, sha
     head["n_frames"] = shape[0]
     head["arrays"]["orientations"]["shape"] = list(shape)
     members["header.npy"] = _npy(np.frombuffer(json.dumps(head).encode(), dtype=np.uint8))
-    with pytest.raises(FileFormatError, match="declares shape|floats of shape|declares orientations") as ei:
+    with pytest.raises(FileFormatError, match="zip directory gives|floats of shape|declares orientations") as ei:
         Motion.load(_rezip(tmp_path / "huge2.npz", members))
 
 
@@ -255,17 +255,25 @@ def _patch_central_size(raw: bytes, member: str, size: int) -> bytes:
     return bytes(b)
 
 
-@pytest.mark.parametrize("n", [10**8, 4 * 10**8])
-def test_zip_directory_that_claims_more_than_deflate_can_give(tmp_path, n):
-    """npy header and zip directory agree on a huge size, the compressed data is tiny: refused before reading."""
-    from inertia.body._npz import open_npz
-
-    head = _lying_npy((n,), 0)
-    p = _rezip(tmp_path / "bomb.npz", {"x.npy": head + b"\0" * 4096})
-    p.write_bytes(_patch_central_size(p.read_bytes(), "x.npy", len(head) + 8 * n))
-    with open_npz(p) as z, pytest.raises(FileFormatError, match="more than its compression can give") as ei:
-        z.info("x")
-    assert ei.value.field == "x" and ei.value.path == str(p)
+@pytest.mark.parametrize("n", [10**6, 8 * 10**6])
+def test_zip_directory_that_claims_more_than_deflate_can_give(tmp_path, saved, n):
+    """Header, .npy header and zip directory agree on a huge orientations member whose compressed data is tiny:
+    refused on the deflate ratio before anything is allocated."""
+    _, p = saved
+    members = _members(p)
+    head = _header(p)
+    head["n_frames"] = n
+    for k, width in (("orientations", 4), ("positions", 3)):
+        head["arrays"][k]["shape"] = [n, 15, width]
+    head["arrays"]["time"]["shape"] = [n]
+    members["header.npy"] = _npy(np.frombuffer(json.dumps(head).encode(), dtype=np.uint8))
+    lie = _lying_npy((n, 15, 4), 4096)
+    members["orientations.npy"] = lie
+    bomb = _rezip(tmp_path / "bomb.npz", members)
+    bomb.write_bytes(_patch_central_size(bomb.read_bytes(), "orientations.npy", len(lie) - 4096 + 8 * n * 60))
+    with pytest.raises(FileFormatError, match="more than its compression can give") as ei:
+        Motion.load(bomb)
+    assert ei.value.field == "orientations" and ei.value.path == str(bomb)
 
 
 def test_max_bytes_bounds_what_a_consistent_file_may_ask(tmp_path):

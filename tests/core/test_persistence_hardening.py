@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from inertia import Channel, Interval, SensorStream
-from inertia.core import npz
+from inertia.core import npz, npzsafe
 from inertia.core.errors import FileFormatError, ValidationError
 
 pa = pytest.importorskip("pyarrow")
@@ -98,7 +98,8 @@ def _refused(path: Path, *words: str, field: str | None = None) -> FileFormatErr
     (lambda p: p.write_bytes(b""), ["not a readable .npz"]),
     (lambda p: p.write_text("time,acc\n0,1\n"), ["not a readable .npz"]),
     (lambda p: np.savez(p, time=np.arange(3.0)), ["no header member", "time.npy"]),
-    (lambda p: np.savez(p, header=np.array([{"x": 1}], dtype=object)), ["only plain numeric arrays"]),
+    (lambda p: np.savez(p, header=np.array([{"x": 1}], dtype=object)), ["holds Python objects", "never loads"]),
+    (lambda p: np.savez(p, header=np.zeros(3)), ["must be 1-D uint8 bytes or a string holding JSON"]),
     (lambda p: np.savez(p, header=np.frombuffer(b"{oops", np.uint8)), ["not valid UTF-8 JSON"]),
 ])
 def test_foreign_npz_files_are_refused_naming_the_file(tmp_path, make, words):
@@ -126,13 +127,13 @@ def test_missing_file_folder_fifo_and_device_are_refused_without_blocking(tmp_pa
 def data_reads(monkeypatch):
     """The fields whose data members were read."""
     seen: list[str] = []
-    real = npz._read_data
+    real = npzsafe.NpzArchive.read
 
-    def spy(path, zf, m, field):
-        seen.append(field)
-        return real(path, zf, m, field)
+    def spy(self, m):
+        seen.append(m.field)
+        return real(self, m)
 
-    monkeypatch.setattr(npz, "_read_data", spy)
+    monkeypatch.setattr(npzsafe.NpzArchive, "read", spy)
     return seen
 
 

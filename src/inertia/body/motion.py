@@ -34,12 +34,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.body import kinematics as kin
-from inertia.body._npz import MemberInfo, NpzReader, open_npz
 from inertia.body.naming import body_model_map
 from inertia.body.skeleton import Y_UP_TO_Z_UP, Skeleton
 from inertia.core import rotations as rot
 from inertia.core.atomic import atomic_write, check_writable
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.npzsafe import Member, NpzArchive, open_npz
 from inertia.core.stream import Channel, SensorStream
 from inertia.io.bvh import BvhData, read_bvh
 
@@ -108,26 +108,11 @@ def _labels_for(path: Path, quirks: list[str]) -> dict[str, Any]:
 _MOTION_FORMAT = "inertia.Motion"
 _MOTION_VERSION = 1
 _MAX_LOAD_BYTES = 1 << 30
-_MAX_HEADER_BYTES = 64 << 20
 
 
-def _json_member(z: NpzReader, name: str, kind: str, max_bytes: int) -> dict[str, Any]:
-    """The JSON object stored in member ``name`` (``u1`` bytes for version 1, a ``U`` string for version 0)."""
-    info = z.info(name)
-    ok_shape = info.shape == () if kind == "U" else len(info.shape) == 1
-    if info.dtype.kind != kind[0] or (kind == "u1" and info.dtype.itemsize != 1) or not ok_shape:
-        want = "a string" if kind == "U" else "1-D uint8 bytes"
-        raise FileFormatError(z.path, f"{name} must be {want} holding JSON, found shape {info.shape} of "
-                                      f"{info.dtype}", field=name)
-    if info.nbytes > min(max_bytes, _MAX_HEADER_BYTES):
-        raise FileFormatError(z.path, f"{name} of {info.nbytes} bytes is larger than any motion header",
-                              field=name)
-    arr = z.array(info)
-    try:
-        text = arr.tobytes().decode("utf-8") if kind == "u1" else str(arr[()])
-        head = json.loads(text)
-    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise FileFormatError(z.path, f"{name} is not valid JSON: {exc}", field=name) from None
+def _json_header(z: NpzArchive, name: str) -> dict[str, Any]:
+    """The JSON object stored in member ``name`` (UTF-8 bytes in version 1, a string in version 0)."""
+    head = z.read_json(name)
     if not isinstance(head, dict):
         raise FileFormatError(z.path, f"{name} must be a JSON object, found {type(head).__name__}", field=name)
     return head
@@ -160,17 +145,16 @@ def _skeleton_from(path: Path, head: Mapping[str, Any]) -> Skeleton:
         raise FileFormatError(path, f"invalid skeleton: {type(exc).__name__}: {exc}", field="skeleton") from None
 
 
-def _leading_count(path: Path, info: MemberInfo) -> int:
+def _leading_count(path: Path, info: Member) -> int:
     if len(info.shape) != 3:
         raise FileFormatError(path, f"orientations must be (n_frames, n_segments, 4), found {info.shape}",
                               field="orientations")
     return info.shape[0]
 
 
-def _member_infos(path: Path, z: NpzReader, head: Mapping[str, Any], n_frames: int, n_segments: int,
-                  max_bytes: int) -> dict[str, MemberInfo]:
-    """Each array's header, checked against the shapes the counts imply (and the header's own list in version 1),
-    and their total size against ``max_bytes``; no data is read."""
+def _members(path: Path, z: NpzArchive, head: Mapping[str, Any], n_frames: int, n_segments: int) -> dict[str, Member]:
+    """Each array's header, checked against the shapes the counts imply (and the header's own list in version 1);
+    the archive bounds their total size (``max_bytes``); no data is read."""
     declared = head.get("arrays")
     if "header" in z and not isinstance(declared, dict):
         raise FileFormatError(path, "the header lists no arrays", field="arrays")
@@ -178,24 +162,19 @@ def _member_infos(path: Path, z: NpzReader, head: Mapping[str, Any], n_frames: i
     expect = {"orientations": (n_frames, n_segments, 4), "positions": (n_frames, n_segments, 3), "time": (n_frames,)}
     if has_tr:
         expect["translations"] = (n_frames, n_segments, 3)
-    infos: dict[str, MemberInfo] = {}
-    total = 0
+    members: dict[str, Member] = {}
     for name, shape in expect.items():
         if isinstance(declared, dict):
             spec = declared.get(name)
             if not isinstance(spec, dict) or spec.get("shape") != list(shape):
                 raise FileFormatError(path, f"the header declares {name} as {spec!r}, expected shape {list(shape)}",
                                       field=name)
-        info = z.info(name)
-        if info.shape != shape or info.dtype.kind != "f":
-            raise FileFormatError(path, f"{name} must be floats of shape {shape}, found {info.shape} of "
-                                        f"{info.dtype}", field=name)
-        total += info.nbytes
-        if total > max_bytes:
-            raise FileFormatError(path, f"the arrays up to {name} need {total} bytes, more than max_bytes="
-                                        f"{max_bytes} (raise it to read this file)", field=name)
-        infos[name] = info
-    return infos
+        m = z.member(name)
+        if m.shape != shape or m.dtype.kind != "f":
+            raise FileFormatError(path, f"{name} must be floats of shape {shape}, found {m.shape} of {m.dtype}",
+                                  field=name)
+        members[name] = m
+    return members
 
 
 @dataclass(frozen=True, eq=False)
@@ -452,19 +431,20 @@ class Motion:
         """Read a motion written by :meth:`save` (format version 1, or the header-less version 0 of before).
 
         Everything is validated before the data is read: the header (format, version, counts, skeleton), then
-        every member's declared shape and dtype against the header and against the archive's sizes. ``max_bytes``
-        bounds the memory the arrays may take (default 1 GiB). Anything wrong - not an npz, truncated, damaged,
+        every member's declared shape and dtype against the header and against the archive's sizes (through
+        :mod:`inertia.core.npzsafe`). ``max_bytes`` bounds the memory the arrays may take (default 1 GiB, never
+        more than half the machine's memory). Anything wrong - not an npz, truncated, damaged,
         inconsistent, too large - raises :class:`~inertia.core.errors.FileFormatError` naming the file and the
         field (member or header key)."""
         path = Path(path)
-        with open_npz(path, what="inertia motion file") as z:
+        with open_npz(path, what="an inertia motion file", max_bytes=max_bytes) as z:
             if "header" in z:
-                head = _json_member(z, "header", "u1", max_bytes)
+                head = _json_header(z, "header")
                 _check_format(path, head)
                 n_frames = _count(path, head, "n_frames", 0)
                 n_segments = _count(path, head, "n_segments", 1)
             elif "info" in z:  # version 0: a JSON string member "info", counts from the arrays
-                head = _json_member(z, "info", "U", max_bytes)
+                head = _json_header(z, "info")
                 n_frames = n_segments = -1
             else:
                 raise FileFormatError(path, "not an inertia motion file: no 'header' member "
@@ -472,12 +452,12 @@ class Motion:
             skel = _skeleton_from(path, head)
             if n_segments == -1:
                 n_segments = skel.n_segments
-                n_frames = _leading_count(path, z.info("orientations"))
+                n_frames = _leading_count(path, z.member("orientations"))
             if skel.n_segments != n_segments:
                 raise FileFormatError(path, f"header says n_segments {n_segments} but the skeleton has "
                                             f"{skel.n_segments}", field="n_segments")
-            infos = _member_infos(path, z, head, n_frames, n_segments, max_bytes)
-            arrays = {name: z.array(info).astype(np.float64, copy=False) for name, info in infos.items()}
+            members = _members(path, z, head, n_frames, n_segments)
+            arrays = {name: z.read(m).astype(np.float64, copy=False) for name, m in members.items()}
         rate = head.get("rate")
         if isinstance(rate, bool) or not isinstance(rate, int | float) or not (math.isfinite(rate) and rate > 0):
             raise FileFormatError(path, f"rate must be a positive number of Hz, found {rate!r}", field="rate")

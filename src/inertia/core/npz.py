@@ -1,4 +1,4 @@
-"""The inertia stream file: the header schema shared by ``.npz`` and ``.parquet``, and the bounded ``.npz`` container.
+"""The inertia stream file: the header schema shared by ``.npz`` and ``.parquet``, and the ``.npz`` layout.
 
 A stream file holds a JSON *header* (format, version, rate, one spec per channel with unit, frame, components,
 kind, dtype and shape, the intervals and the metadata) beside the arrays. Reading is validated from the outside in,
@@ -7,41 +7,34 @@ and no data is read before everything that describes it agrees:
 1. the header is parsed and checked by :func:`validate_header` (the one schema check of both formats), including
    a bound on the total size it declares (:func:`memory_limit`);
 2. in an ``.npz``, the zip central directory must list exactly the members the header names (``header``, ``time``,
-   ``ch0`` ... ``chN-1``); each member's ``.npy`` header is parsed (size-bounded, no pickle, numeric dtypes only)
-   and must agree with the JSON header; its uncompressed size in the zip directory must equal the ``.npy`` header
-   plus shape x itemsize;
+   ``ch0`` ... ``chN-1``); each member's ``.npy`` header (checked by :mod:`inertia.core.npzsafe`: size-bounded, no
+   pickle, numeric dtypes only, agreeing with the zip directory's sizes, within the deflate ratio and the memory
+   bound) must agree with the JSON header;
 3. only then is data read, each member to its end so that the zip CRC-32 is checked (a flipped byte is refused,
    never loaded as different data).
 
 Every failure is a :class:`~inertia.core.errors.FileFormatError` naming the file, the field (channel, member or
-header key) and what was expected.
+header key) and what was expected. :func:`memory_limit` and :func:`check_regular_file` are those of
+:mod:`inertia.core.npzsafe`, re-exported here.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
-import os
-import stat
-import struct
-import warnings
-import zipfile
-import zlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-from numpy.lib import format as npy_format
 from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.atomic import atomic_write
 from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.npzsafe import MAX_JSON_BYTES, Member, NpzArchive, check_regular_file, memory_limit, open_npz
 from inertia.core.stream import _KIND_DTYPES, _NAME_RE, KINDS, Channel, Interval, SensorStream, _jsonable
 
 __all__ = [
@@ -64,14 +57,7 @@ FORMAT_VERSION = 1
 
 _HEADER_KEYS = ("format", "version", "rate", "channels", "intervals", "metadata")
 _SPEC_KEYS = ("unit", "frame", "components", "kind", "dtype", "shape")
-_MAX_JSON_BYTES = 64 << 20  # the JSON header (metadata included); far above any real one
-_MAX_NPY_HEADER = 65536  # numpy writes <= a few hundred bytes; numpy itself refuses > 10000 characters
-_ALLOWED_COMPRESSION = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)  # what numpy.savez(_compressed) writes
-
-# what zipfile, zlib and struct raise for a damaged archive (zipfile uses NotImplementedError/RuntimeError for odd
-# or "encrypted" members)
-_ZIP_ERRORS = (OSError, EOFError, ValueError, NotImplementedError, RuntimeError, OverflowError, struct.error,
-               zipfile.BadZipFile, zlib.error)
+_MAX_JSON_BYTES = MAX_JSON_BYTES  # also the Parquet header bound (inertia.core.parquet)
 
 
 @dataclass(frozen=True)
@@ -100,15 +86,6 @@ class StreamHeader:
     intervals: list[Interval]
     metadata: dict[str, Any]
     n: int | None
-
-
-def memory_limit() -> int:
-    """The most bytes a stream file may declare: half the machine's physical memory (at least 64 MiB)."""
-    try:
-        phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):  # no sysconf (Windows) or the names are unknown
-        phys = 8 << 30
-    return max(int(phys) // 2, 64 << 20)
 
 
 def _fail(path: Path | None, reason: str, field: str | None = None) -> NoReturn:
@@ -321,140 +298,29 @@ def write(stream: SensorStream, path: str | PathLike[str]) -> Path:
     return path
 
 
-@dataclass(frozen=True)
-class _Member:
-    info: zipfile.ZipInfo
-    shape: tuple[int, ...]
-    fortran: bool
-    dtype: np.dtype[Any]
-    offset: int  # bytes of .npy header before the data
-
-    @property
-    def nbytes(self) -> int:
-        return math.prod(self.shape) * self.dtype.itemsize
-
-
-@contextlib.contextmanager
-def _damage(path: Path, field: str | None, what: str = "the archive") -> Iterator[None]:
-    """Turn what zipfile/zlib raise for a damaged member into a FileFormatError naming the member."""
-    try:
-        yield
-    except FileFormatError:
-        raise
-    except MemoryError:
-        _fail(path, f"not enough memory to read {what}", field)
-    except _ZIP_ERRORS as exc:
-        _fail(path, f"{what} is damaged ({type(exc).__name__}: {exc})", field)
-
-
-def _npy_header(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo, field: str) -> _Member:
-    """Parse a member's ``.npy`` header (bounded, numeric dtypes only) and check its zip size against it."""
-    what = f"member {info.filename}"
-    if info.flag_bits & 0x1:
-        _fail(path, f"{what} is encrypted", field)
-    if info.compress_type not in _ALLOWED_COMPRESSION:
-        _fail(path, f"{what} uses zip compression method {info.compress_type} (expected stored or deflated)",
-              field)
-    with _damage(path, field, what), zf.open(info) as fh:
-        magic = fh.read(8)
-        if len(magic) < 8 or magic[:6] != npy_format.MAGIC_PREFIX:
-            _fail(path, f"{what} is not a .npy array (no NUMPY magic)", field)
-        version = (magic[6], magic[7])
-        if version not in ((1, 0), (2, 0)):
-            _fail(path, f"{what}'s .npy version {version} is not 1.0 or 2.0", field)
-        size_fmt = "<H" if version == (1, 0) else "<I"
-        raw_len = fh.read(struct.calcsize(size_fmt))
-        if len(raw_len) != struct.calcsize(size_fmt):
-            _fail(path, f"{what}'s .npy header is truncated", field)
-        (hlen,) = struct.unpack(size_fmt, raw_len)
-        if hlen > _MAX_NPY_HEADER:
-            _fail(path, f"{what}'s .npy header declares {hlen} bytes (at most {_MAX_NPY_HEADER})", field)
-        text = fh.read(hlen)
-    if len(text) != hlen:
-        _fail(path, f"{what}'s .npy header is truncated", field)
-    prefix = magic + raw_len + text
-    buf = io.BytesIO(prefix)
-    try:
-        npy_format.read_magic(buf)
-        with warnings.catch_warnings():  # numpy warns about headers written by Python 2; the checks below decide
-            warnings.simplefilter("ignore")
-            reader = npy_format.read_array_header_1_0 if version == (1, 0) else npy_format.read_array_header_2_0
-            shape, fortran, dtype = reader(buf, max_header_size=_MAX_NPY_HEADER)
-    except (ValueError, TypeError, SyntaxError, UnicodeDecodeError, MemoryError, RecursionError):
-        # numpy's own message suggests allow_pickle: never shown
-        _fail(path, f"{what}'s .npy header is malformed (expected shape, fortran_order and a numeric descr)", field)
-    if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None or dtype.kind not in "fiub":
-        _fail(path, f"{what} holds dtype {dtype} (only plain numeric arrays are read: float, int, uint, bool)",
-              field)
-    if not all(_is_int(d) and d >= 0 for d in shape):
-        _fail(path, f"{what} declares shape {shape}", field)
-    member = _Member(info, tuple(shape), bool(fortran), dtype, len(prefix))
-    if info.file_size != member.offset + member.nbytes:
-        _fail(path, f"the zip directory gives {what} {info.file_size} bytes, its .npy header declares "
-                    f"{member.offset + member.nbytes} (shape {member.shape}, {dtype})", field)
-    return member
-
-
-def _read_data(path: Path, zf: zipfile.ZipFile, m: _Member, field: str) -> NDArray[Any]:
-    """The member's array, read to the member's end so that zipfile checks its CRC-32."""
-    what = f"member {m.info.filename}"
-    with _damage(path, field, what), zf.open(m.info) as fh:
-        head = fh.read(m.offset)
-        data = fh.read(m.nbytes)
-        rest = fh.read(1)
-    if len(head) != m.offset or len(data) != m.nbytes:
-        _fail(path, f"{what} is truncated ({len(head) + len(data)} of {m.offset + m.nbytes} bytes)", field)
-    if rest:
-        _fail(path, f"{what} has bytes after its array", field)
-    arr = np.frombuffer(data, dtype=m.dtype)
-    return arr.reshape(m.shape, order="F" if m.fortran else "C")
-
-
-def _read_json(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> Any:
-    if info.file_size > _MAX_JSON_BYTES:
-        _fail(path, f"the header member declares {info.file_size} bytes (at most {_MAX_JSON_BYTES})", "header")
-    m = _npy_header(path, zf, info, "header")
-    if m.dtype != np.dtype(np.uint8) or len(m.shape) != 1:
-        _fail(path, f"the header member must be a 1-D uint8 array, got {m.dtype} of shape {m.shape}", "header")
-    raw = _read_data(path, zf, m, "header").tobytes()
-    try:
-        return json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        _fail(path, f"the header is not valid UTF-8 JSON ({exc})", "header")
-
-
-def _members(path: Path, zf: zipfile.ZipFile) -> dict[str, zipfile.ZipInfo]:
-    infos: dict[str, zipfile.ZipInfo] = {}
-    for info in zf.infolist():
-        if info.filename in infos:
-            _fail(path, "the archive lists this member twice", info.filename)
-        infos[info.filename] = info
-    if "header.npy" not in infos:
+def _read_archive(z: NpzArchive) -> SensorStream:
+    path = z.path
+    if "header.npy" not in z.entries:
         _fail(path, "not an inertia stream file: the .npz has no header member "
-                    f"(members: {', '.join(list(infos)[:5]) or 'none'})", "header")
-    return infos
-
-
-def _read_zip(path: Path, zf: zipfile.ZipFile) -> SensorStream:
-    infos = _members(path, zf)
-    header = validate_header(path, _read_json(path, zf, infos["header.npy"]))
+                    f"(members: {', '.join(z.entries[:5]) or 'none'})", "header")
+    header = validate_header(path, z.read_json("header"))
     names = ["time", *(f"ch{k}" for k in range(len(header.channels)))]
-    unexpected = sorted(set(infos) - {"header.npy", *(f"{nm}.npy" for nm in names)})
+    unexpected = sorted(set(z.entries) - {"header.npy", *(f"{nm}.npy" for nm in names)})
     if unexpected:
         _fail(path, f"unexpected member (the header names {', '.join(names)}): not read", unexpected[0])
     for nm in names:
-        if f"{nm}.npy" not in infos:
+        if nm not in z:
             _fail(path, "member missing", nm)
     fields = dict(zip(names, ["time", *header.channels], strict=True))  # errors name the channel, not "ch3"
-    members = {nm: _npy_header(path, zf, infos[f"{nm}.npy"], fields[nm]) for nm in names}
+    members = {nm: z.member(nm, field=fields[nm]) for nm in names}
     _check_members(path, header, members)
-    time = _read_data(path, zf, members["time"], "time")
+    time = z.read(members["time"])
     check_time(path, time, header.n)
-    datas = [_read_data(path, zf, members[f"ch{k}"], nm) for k, nm in enumerate(header.channels)]
+    datas = [z.read(members[f"ch{k}"]) for k in range(len(header.channels))]
     return build_stream(path, header, time, datas)
 
 
-def _check_members(path: Path, header: StreamHeader, members: Mapping[str, _Member]) -> None:
+def _check_members(path: Path, header: StreamHeader, members: Mapping[str, Member]) -> None:
     t = members["time"]
     if len(t.shape) != 1 or t.dtype.kind != "f" or t.dtype.itemsize != 8:
         _fail(path, f"time must be a 1-D float64 array, the member holds {t.dtype} of shape {t.shape}", "time")
@@ -465,39 +331,9 @@ def _check_members(path: Path, header: StreamHeader, members: Mapping[str, _Memb
         if m.shape != spec.shape or m.dtype.kind != spec.dtype.kind or m.dtype.itemsize != spec.dtype.itemsize:
             _fail(path, f"member ch{k} holds {m.dtype} of shape {m.shape}, the header declares {spec.dtype} of "
                         f"shape {spec.shape}", nm)
-    total = sum(m.nbytes for m in members.values())
-    if total > memory_limit():
-        _fail(path, f"the members declare {total} bytes of data, more than this machine's limit of "
-                    f"{memory_limit()} bytes: refused before reading", "time")
-
-
-def check_regular_file(path: str | PathLike[str]) -> Path:
-    """``path`` if it is a regular file; else a FileFormatError before it is opened.
-
-    A missing path, a folder, a FIFO or a device (which would block or never end) is refused.
-    """
-    p = Path(path)
-    try:
-        mode = p.stat().st_mode
-    except FileNotFoundError:
-        _fail(p, "no such file (cannot read it)")
-    except OSError as exc:
-        _fail(p, f"cannot read the file: {exc.strerror or exc}")
-    if stat.S_ISDIR(mode):
-        _fail(p, "cannot read the file: it is a directory")
-    if not stat.S_ISREG(mode):
-        _fail(p, "not a regular file (a FIFO, device or socket): refused, it could block or never end")
-    return p
 
 
 def read(path: str | PathLike[str]) -> SensorStream:
     """Read a stream written by :func:`write`; validated before any data is read (see the module docstring)."""
-    path = check_regular_file(path)
-    try:
-        zf = zipfile.ZipFile(path)
-    except FileNotFoundError:
-        _fail(path, "no such file (cannot read it)")
-    except _ZIP_ERRORS as exc:
-        _fail(path, f"not an inertia stream file: not a readable .npz (zip) archive ({type(exc).__name__}: {exc})")
-    with _damage(path, None), zf:
-        return _read_zip(path, zf)
+    with open_npz(path, what="an inertia stream file") as z:
+        return _read_archive(z)
