@@ -26,7 +26,8 @@ from inertia.body.skeleton import Skeleton
 from inertia.core.atomic import atomic_path, check_writable
 from inertia.core.errors import ValidationError
 
-__all__ = ["TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "plot_pose", "plot_poses", "render_demo", "save_figure"]
+__all__ = ["TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "check_animation_path", "check_figure_path", "plot_pose",
+           "plot_poses", "render_demo", "save_figure"]
 
 TRUTH_COLOR = "red"
 ESTIMATE_COLOR = "green"
@@ -141,18 +142,41 @@ def plot_poses(
     return fig
 
 
+def check_figure_path(path: str | PathLike[str], *, fig: Any = None) -> Path:
+    """``path`` as a Path if a figure can be saved there: call it before drawing (:func:`save_figure` does too).
+
+    The folder must exist and be writable and the suffix name a format matplotlib writes (``.png``, ``.svg``,
+    ``.pdf`` ...; those of ``fig``'s canvas when given). Raises :class:`ValidationError` saying what to change."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    path = check_writable(path, what="figure")
+    supported = (FigureCanvasBase if fig is None else fig.canvas).get_supported_filetypes()
+    if path.suffix.lower().lstrip(".") not in supported:
+        raise ValidationError(f"cannot save a figure as {path.name!r}: use one of {', '.join(sorted(supported))}")
+    return path
+
+
 def save_figure(fig: Any, path: str | PathLike[str], *, dpi: float = 100, **kwargs: Any) -> Path:
     """Save a matplotlib ``fig`` to ``path`` atomically; the format is the suffix's (``.png``, ``.svg``, ``.pdf``).
 
     ``dpi`` (dots per inch) and ``kwargs`` go to ``Figure.savefig``. Raises :class:`ValidationError` for a missing
-    or unwritable folder or a suffix matplotlib cannot write. Returns the path."""
-    path = check_writable(path, what="figure")
-    fmt = path.suffix.lower().lstrip(".")
-    if fmt not in fig.canvas.get_supported_filetypes():
-        raise ValidationError(f"cannot save a figure as {path.name!r}: use one of "
-                              f"{', '.join(sorted(fig.canvas.get_supported_filetypes()))}")
+    or unwritable folder or a suffix matplotlib cannot write (see :func:`check_figure_path`). Returns the path."""
+    path = check_figure_path(path, fig=fig)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=fmt, dpi=dpi, **kwargs)
+        fig.savefig(tmp, format=path.suffix.lower().lstrip("."), dpi=dpi, **kwargs)
+    return path
+
+
+def check_animation_path(path: str | PathLike[str]) -> Path:
+    """``path`` as a Path if :func:`animate` can write it: ``.gif``, or ``.mp4`` with ``ffmpeg`` installed, in a
+    writable folder. Call it before the work that gives the positions; raises :class:`ValidationError`."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise ValidationError(f"animation path must end in .gif or .mp4, got {path.name!r}")
+    check_writable(path, what="animation")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ValidationError("MP4 needs ffmpeg on the PATH, which is not installed here; write a .gif instead")
     return path
 
 
@@ -196,18 +220,17 @@ def animate(
     e = None if estimate is None else np.asarray(estimate, dtype=np.float64)
     if e is not None and e.shape != p.shape:
         raise ValidationError(f"estimate must have the shape of positions {p.shape}, got {e.shape}")
-    suffix = path.suffix.lower()
-    if suffix in (".mp4", ".gif"):
-        check_writable(path, what="animation")
-    if suffix == ".mp4":
-        if shutil.which("ffmpeg") is None:
-            raise ValidationError("MP4 needs ffmpeg on the PATH, which is not installed here; write a .gif instead")
+    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+        raise ValidationError(f"stride must be a whole number >= 1 (every stride-th frame is drawn), got {stride!r}")
+    for name, hz in (("rate", rate), ("fps", fps)):
+        if hz is not None and not (isinstance(hz, int | float | np.number) and np.isfinite(hz) and hz > 0):
+            raise ValidationError(f"{name} must be a positive number of Hz, got {hz!r}")
+    check_animation_path(path)
+    if path.suffix.lower() == ".mp4":
         writer: Any = animation.FFMpegWriter(fps=fps or rate / stride, extra_args=["-f", "mp4"])
-    elif suffix == ".gif":
-        writer = _gif_writer(fps or rate / stride)
     else:
-        raise ValidationError(f"animation path must end in .gif or .mp4, got {path.name!r}")
-    frames = range(0, p.shape[0], max(1, int(stride)))
+        writer = _gif_writer(fps or rate / stride)
+    frames = range(0, p.shape[0], int(stride))
     fig, ax = _axes3d(figsize=(4, 4))
     allp = p if e is None else np.concatenate([p, e], axis=1)
     # follow the first drawn point (the pelvis when a hidden mocap root sits on the floor far away)

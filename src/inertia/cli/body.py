@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 
 from inertia.cli.main import STREAM_SUFFIXES, check_output, say
-from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
                   no_args_is_help=True)
@@ -19,35 +18,20 @@ BvhFile = Annotated[Path, typer.Argument(help="A BVH motion file (e.g. a Bandai-
 @app.command()
 def show(
     file: BvhFile,
-    out: Annotated[Path, typer.Option("--out", help="PNG to write.")] = Path("pose.png"),
-    frame: Annotated[int, typer.Option("--frame", help="Frame index (0-based).")] = 0,
+    out: Annotated[Path, typer.Option("--out", help="Figure to write (.png, .svg, .pdf ...).")] = Path("pose.png"),
+    frame: Annotated[int, typer.Option("--frame", min=0, help="Frame index (0-based).")] = 0,
 ) -> None:
     """Draw one frame of FILE as a stick figure (metres, Z up)."""
     from inertia.body.motion import Motion
-    from inertia.body.plot import plot_pose
-    from inertia.core.atomic import atomic_path
+    from inertia.body.plot import check_figure_path, plot_pose, save_figure
 
-    fmt = _figure_format(out)
+    check_figure_path(check_output(out))
     m = Motion.from_bvh(file)
-    if not 0 <= frame < m.n_frames:
+    if frame >= m.n_frames:
         raise typer.BadParameter(f"--frame must be in 0..{m.n_frames - 1}", param_hint="--frame")
     fig = plot_pose(m.skeleton, m.positions[frame], title=f"{file.name}, frame {frame}")
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=100, format=fmt)
+    save_figure(fig, out, dpi=100)
     say(f"wrote {out}")
-
-
-def _figure_format(out: Path) -> str:
-    """The matplotlib format of the figure file ``out`` (from its suffix; PNG without one), checked before work."""
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    check_output(out)
-    fmt = out.suffix.lstrip(".").lower() or "png"
-    supported = FigureCanvasBase.get_supported_filetypes()
-    if fmt not in supported:
-        raise ValidationError(f"--out {str(out)!r}: cannot draw a .{fmt} figure; use one of "
-                              f"{', '.join('.' + k for k in sorted(supported))}")
-    return fmt
 
 
 @app.command()
@@ -55,13 +39,14 @@ def animate(
     file: BvhFile,
     out: Annotated[Path, typer.Option("--out", help="GIF (or MP4 when ffmpeg is present) to write.")] = Path(
         "motion.gif"),
-    stride: Annotated[int, typer.Option("--stride", help="Draw every STRIDE-th frame.")] = 2,
+    stride: Annotated[int, typer.Option("--stride", min=1, help="Draw every STRIDE-th frame.")] = 2,
 ) -> None:
     """Animate FILE as a stick figure."""
     from inertia.body.motion import Motion
     from inertia.body.plot import animate as animate_motion
+    from inertia.body.plot import check_animation_path
 
-    check_output(out)  # the suffix (.gif, .mp4) is checked by animate before it draws
+    check_animation_path(check_output(out))
     m = Motion.from_bvh(file)
     path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride)
     say(f"wrote {path} ({m.n_frames} frames at {m.rate:g} Hz, every {stride})")
@@ -75,7 +60,7 @@ def export(
     """Read FILE into the body model and write it back as BVH (a round trip through inertia)."""
     from inertia.body.motion import Motion
 
-    check_output(out)
+    check_output(out, suffixes=(".bvh",))
     m = Motion.from_bvh(file)
     m.to_bvh(out)
     say(f"wrote {out} ({m.n_frames} frames)")
