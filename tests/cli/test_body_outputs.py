@@ -50,11 +50,11 @@ def bvh_reads(monkeypatch) -> list[str]:
 
 @pytest.mark.parametrize(("command", "out", "words"), [
     ("show", "nodir/p.png", ["--out", "nodir", "does not exist"]),
-    ("show", "p.xyz", ["cannot save a figure as 'p.xyz'", "png"]),
-    ("show", "pose", ["cannot save a figure as 'pose'"]),
+    ("show", "p.xyz", ["--out 'p.xyz': cannot save a figure as 'p.xyz'", "cannot draw a .xyz figure", "png"]),
+    ("show", "pose", ["--out 'pose': cannot save a figure as 'pose'", "no suffix"]),
     ("show", ".", ["is a folder"]),
     ("animate", "nodir/a.gif", ["--out", "does not exist"]),
-    ("animate", "a.avi", [".gif or .mp4", "'a.avi'"]),
+    ("animate", "a.avi", ["--out 'a.avi'", ".gif or .mp4"]),
     ("export", "nodir/x.bvh", ["--out", "does not exist"]),
     ("export", "x.txt", ["must end in .bvh"]),
     ("synth", "nodir/s.npz", ["--out", "does not exist"]),

@@ -151,8 +151,11 @@ def check_figure_path(path: str | PathLike[str], *, fig: Any = None) -> Path:
 
     path = check_writable(path, what="figure")
     supported = (FigureCanvasBase if fig is None else fig.canvas).get_supported_filetypes()
-    if path.suffix.lower().lstrip(".") not in supported:
-        raise ValidationError(f"cannot save a figure as {path.name!r}: use one of {', '.join(sorted(supported))}")
+    fmt = path.suffix.lower().lstrip(".")
+    if fmt not in supported:
+        why = f"matplotlib cannot draw a .{fmt} figure" if fmt else "no suffix names its format"
+        raise ValidationError(f"cannot save a figure as {path.name!r}: {why}; use one of "
+                              f"{', '.join(sorted(supported))}")
     return path
 
 

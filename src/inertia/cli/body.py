@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from inertia.cli.main import STREAM_SUFFIXES, check_output, say
+from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
                   no_args_is_help=True)
@@ -25,13 +27,22 @@ def show(
     from inertia.body.motion import Motion
     from inertia.body.plot import check_figure_path, plot_pose, save_figure
 
-    check_figure_path(check_output(out))
+    _check_out(out, check_figure_path)
     m = Motion.from_bvh(file)
     if frame >= m.n_frames:
         raise typer.BadParameter(f"--frame must be in 0..{m.n_frames - 1}", param_hint="--frame")
     fig = plot_pose(m.skeleton, m.positions[frame], title=f"{file.name}, frame {frame}")
     save_figure(fig, out, dpi=100)
     say(f"wrote {out}")
+
+
+def _check_out(out: Path, check: Callable[[Path], Path]) -> None:
+    """:func:`check_output`, then the writer's own check of ``out`` (format, tools), its message naming --out."""
+    check_output(out)
+    try:
+        check(out)
+    except ValidationError as exc:
+        raise ValidationError(f"--out {str(out)!r}: {exc}") from None
 
 
 @app.command()
@@ -46,7 +57,7 @@ def animate(
     from inertia.body.plot import animate as animate_motion
     from inertia.body.plot import check_animation_path
 
-    check_animation_path(check_output(out))
+    _check_out(out, check_animation_path)
     m = Motion.from_bvh(file)
     path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride)
     say(f"wrote {path} ({m.n_frames} frames at {m.rate:g} Hz, every {stride})")
