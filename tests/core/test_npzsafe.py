@@ -189,6 +189,16 @@ def test_max_bytes_bounds_the_total_declared_across_members(tmp_path, monkeypatc
     assert reads == []
 
 
+@pytest.mark.parametrize("max_bytes", [-1, 2.5, True, "10"])
+def test_max_bytes_must_be_a_count(tmp_path, max_bytes):
+    from inertia.core.errors import ValidationError
+
+    p = _zip(tmp_path / "b.npz", {"a.npy": _npy(np.zeros(1))})
+    with pytest.raises(ValidationError, match=f"max_bytes must be a whole number of bytes >= 0, got {max_bytes!r}"):
+        with open_npz(p, max_bytes=max_bytes):
+            pass
+
+
 def test_the_machine_memory_limit_caps_any_max_bytes(tmp_path, monkeypatch):
     p = _zip(tmp_path / "b.npz", {"a.npy": _npy(np.zeros(1000))})
     monkeypatch.setattr(npzsafe, "memory_limit", lambda: 4000)

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.lib import format as npy_format
 from numpy.typing import NDArray
 
-from inertia.core.errors import FileFormatError
+from inertia.core.errors import FileFormatError, ValidationError
 
 __all__ = [
     "DEFLATE_MAX_RATIO",
@@ -330,7 +330,11 @@ def open_npz(path: str | PathLike[str], *, what: str = "an npz archive",
     ------
     FileFormatError
         Naming the file when it is missing, not a regular file, not a readable zip, or lists a member twice.
+    ValidationError
+        ``max_bytes`` is not a whole number >= 0.
     """
+    if max_bytes is not None and (isinstance(max_bytes, bool) or not isinstance(max_bytes, int) or max_bytes < 0):
+        raise ValidationError(f"max_bytes must be a whole number of bytes >= 0, got {max_bytes!r}")
     p = check_regular_file(path)
     machine = memory_limit()
     if max_bytes is not None and max_bytes <= machine:
