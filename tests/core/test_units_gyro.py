@@ -50,7 +50,8 @@ def test_check_plausible_sees_overflowing_norms(value):
 
 @pytest.mark.parametrize("unit,value,flag", [("rad/s", 999.0, False), ("rad/s", 1001.0, True), ("deg/s", 5e4, False),
                                              ("deg/s", 6e4, True), ("m/s^2", 1e200, True), ("g", 2000.0, True),
-                                             ("uT", 5e3, False), ("G", 200.0, True), ("a.u.", 1e200, False)])
+                                             ("uT", 5e3, False), ("G", 200.0, True), ("a.u.", 1e200, True),
+                                             ("a.u.", 1e3, False)])
 def test_beyond_physical_range(unit, value, flag):
     x = np.zeros((4, 3))
     x[2, 1] = value

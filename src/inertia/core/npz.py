@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
@@ -33,7 +34,7 @@ from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.atomic import atomic_write
-from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
 from inertia.core.npzsafe import MAX_JSON_BYTES, Member, NpzArchive, check_regular_file, memory_limit, open_npz
 from inertia.core.stream import _KIND_DTYPES, _NAME_RE, KINDS, Channel, Interval, SensorStream, _jsonable
 
@@ -280,10 +281,24 @@ def build_stream(path: str | PathLike[str] | None, header: StreamHeader, time: N
             chans[nm] = Channel(data, spec.unit, spec.frame, spec.components, spec.kind)
         except ValidationError as exc:
             _fail(p, str(exc), nm)
+    _warn_impossible(p, chans)
     try:
         return SensorStream(time, chans, rate=header.rate, intervals=header.intervals, metadata=header.metadata)
     except ValidationError as exc:
         _fail(p, str(exc), "rate" if "rate" in str(exc) else "header")
+
+
+def _warn_impossible(path: Path | None, chans: Mapping[str, Channel]) -> None:
+    """Stream files are lossless: values that no measurement can be (``inf``, beyond
+    :func:`inertia.core.units.physical_limit`) are kept as they were saved, with one :class:`InertiaWarning`
+    naming the channels and the first such sample of each (a foreign reader refuses them: ``inertia.io._checks``).
+    No quirk note is added, so that a load returns exactly the stream that was saved."""
+    found = {nm: hit for nm, ch in chans.items() if (hit := units.first_impossible(ch.data, ch.unit)) is not None}
+    if found:
+        listed = ", ".join(f"{nm} sample {r} = {v:.6g} {chans[nm].unit}"
+                           for nm, (r, _, v) in list(found.items())[:8])
+        warnings.warn(f"{path}: values no measurement can be (inf, or beyond the unit's physical range) kept as "
+                      f"saved in {len(found)} channel(s): {listed}", InertiaWarning, stacklevel=4)
 
 
 # ---- .npz ------------------------------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ import numpy as np
 from inertia.core import npz
 from inertia.core.atomic import atomic_write
 from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.npzsafe import parse_json
 
 if TYPE_CHECKING:
     from inertia.core.stream import SensorStream
@@ -82,11 +83,7 @@ def _header(path: Path, meta: dict[bytes, bytes]) -> npz.StreamHeader:
         _fail(path, "the inertia header does not match its SHA-256 (the file is damaged)", "inertia")
     if len(raw) > npz._MAX_JSON_BYTES:
         _fail(path, f"the inertia header has {len(raw)} bytes (at most {npz._MAX_JSON_BYTES})", "inertia")
-    try:
-        obj = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        _fail(path, f"the inertia header is not valid UTF-8 JSON ({exc})", "inertia")
-    return npz.validate_header(path, obj)
+    return npz.validate_header(path, parse_json(path, raw, field="inertia", what="the inertia header"))
 
 
 def _expected_columns(path: Path, header: npz.StreamHeader) -> dict[str, tuple[str, np.dtype[Any]]]:

@@ -40,6 +40,7 @@ __all__ = [
     "STILL_GYRO_MAX",
     "GyroStillCheck",
     "beyond_physical_range",
+    "first_impossible",
     "check_gyro_still",
     "check_plausible",
     "convert",
@@ -426,3 +427,27 @@ def physical_limit(unit: str) -> float | None:
     si, factor = _FACTORS[u]
     top = PHYSICAL_MAX.get(si)
     return None if top is None else top / factor
+
+
+def first_impossible(values: ArrayLike, unit: str, *, nan_allowed: bool = True
+                     ) -> tuple[int, int, float] | None:
+    """The first sample (in file order) that no measurement in ``unit`` can be, or None.
+
+    ``values`` is ``(n,)`` or ``(n, ...)`` (axis 0 the sample). A sample is impossible when it is ``±inf``, beyond
+    :func:`physical_limit`, or (``nan_allowed=False``) NaN. Returns ``(row, column, value)``, the column counted
+    in the row flattened; integer, boolean and empty arrays are never impossible.
+    """
+    arr = np.asarray(values)
+    if arr.dtype.kind not in "fc" or arr.size == 0:
+        return None
+    flat = arr.reshape(arr.shape[0], -1) if arr.ndim else arr.reshape(1, 1)
+    limit = physical_limit(unit)
+    nan = np.isnan(flat)
+    with np.errstate(invalid="ignore"):
+        bad = np.isinf(flat) if limit is None else ~(np.abs(flat) <= limit) & ~nan
+    if not nan_allowed:
+        bad |= nan
+    if not bad.any():
+        return None
+    row, col = (int(v) for v in np.argwhere(bad)[0])
+    return row, col, flat[row, col].item()

@@ -67,24 +67,20 @@ def check_samples(
     if arr.dtype.kind not in "fc" or arr.size == 0:
         return 0
     flat = arr.reshape(arr.shape[0], -1) if arr.ndim else arr.reshape(1, 1)
-    limit = units.physical_limit(unit)
-    nan = np.isnan(flat)
-    with np.errstate(invalid="ignore"):
-        bad = np.isinf(flat) if limit is None else ~(np.abs(flat) <= limit) & ~nan
-    if not missing:
-        bad |= nan
-    if bad.any():
-        row, col = (int(v) for v in np.argwhere(bad)[0])
-        v = flat[row, col]
+    found = units.first_impossible(flat, unit, nan_allowed=missing)
+    if found is not None:
+        row, col, v = found
         where, line = _where(row, col, flat.shape[1], first_line)
         if np.isnan(v):
             reason = f"{where} is NaN; expected a number (this format has no missing samples)"
         elif np.isinf(v):
             reason = f"{where} is {v}; expected a finite number" + (" (a missing sample is NaN)" if missing else "")
         else:
+            limit = units.physical_limit(unit)
             reason = (f"{where} is {v:.6g} {unit}, beyond what it can physically be (|value| <= {limit:.3g} "
                       f"{unit}): damaged data?")
         raise FileFormatError(path, reason, line=line, field=name)
+    nan = np.isnan(flat)
     return int(nan.any(axis=1).sum())
 
 
