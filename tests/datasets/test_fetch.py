@@ -15,25 +15,12 @@ from inertia.datasets.fetch import FETCH_RECORD, fetch, resolve_urls
 from inertia.datasets.manifest import read_manifest, sha256_file, write_manifest
 from inertia.datasets.registry import REGISTRY, get
 from inertia.datasets.verify import verify
-from tests.datasets import ArchiveServer, dsads_uci_zip, github_archive, sha256, tree_files, zip_bytes
+from tests.datasets import dsads_uci_zip, github_archive, sha256, tree_files, zip_bytes
 
 DSADS_FILE = get("dsads").sources[0].filename
 fetch_mod = importlib.import_module("inertia.datasets.fetch")  # the package exports the function as `fetch`
 
 
-@pytest.fixture
-def server():
-    with ArchiveServer() as s:
-        yield s
-
-
-@pytest.fixture
-def home(tmp_path, monkeypatch):
-    for var in ("INERTIA_FETCH_BASE_URL", "INERTIA_FETCH_URL_DSADS", "INERTIA_DATA"):
-        monkeypatch.delenv(var, raising=False)
-    h = tmp_path / "home"
-    h.mkdir()
-    return h
 
 
 def _downloads(home: Path) -> list[str]:

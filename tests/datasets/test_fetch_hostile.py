@@ -46,19 +46,6 @@ UJI_FILE = get("ujiindoorloc").sources[0].filename
 MiB = 1 << 20
 
 
-@pytest.fixture
-def server():
-    with ArchiveServer() as s:
-        yield s
-
-
-@pytest.fixture
-def home(tmp_path, monkeypatch):
-    for var in ("INERTIA_FETCH_BASE_URL", "INERTIA_FETCH_URL_DSADS", "INERTIA_DATA"):
-        monkeypatch.delenv(var, raising=False)
-    h = tmp_path / "home"
-    h.mkdir()
-    return h
 
 
 # ---------------------------------------------------------------------------------------------------- helpers

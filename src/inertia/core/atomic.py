@@ -77,6 +77,21 @@ def _wrap_os_error(exc: OSError, dest: Path) -> OSError:
 
 
 @contextlib.contextmanager
+def _replacing(tmp: Path, dest: Path) -> Iterator[None]:
+    """Replace ``dest`` by ``tmp`` when the block ends cleanly; remove ``tmp`` on any error (OSError re-raised
+    naming ``dest``)."""
+    try:
+        yield
+        _commit(tmp, dest)
+    except OSError as exc:
+        _unlink_quietly(tmp)
+        raise _wrap_os_error(exc, dest) from exc
+    except BaseException:
+        _unlink_quietly(tmp)
+        raise
+
+
+@contextlib.contextmanager
 def atomic_write(path: str | PathLike[str], mode: str = "wb", *, encoding: str | None = None,
                  newline: str | None = None) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path`` for writing; on a clean exit it replaces ``path`` atomically.
@@ -88,7 +103,7 @@ def atomic_write(path: str | PathLike[str], mode: str = "wb", *, encoding: str |
         raise ValidationError(f"atomic_write mode must be 'wb' or 'w', not {mode!r}")
     dest = Path(path)
     fd, tmp = _temp_in(dest)
-    try:
+    with _replacing(tmp, dest):
         if mode == "w":
             fh: IO[Any] = os.fdopen(fd, "w", encoding=encoding or "utf-8", newline=newline)
         else:
@@ -97,13 +112,6 @@ def atomic_write(path: str | PathLike[str], mode: str = "wb", *, encoding: str |
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        _commit(tmp, dest)
-    except OSError as exc:
-        _unlink_quietly(tmp)
-        raise _wrap_os_error(exc, dest) from exc
-    except BaseException:
-        _unlink_quietly(tmp)
-        raise
 
 
 @contextlib.contextmanager
@@ -116,15 +124,8 @@ def atomic_path(path: str | PathLike[str]) -> Iterator[Path]:
     dest = Path(path)
     fd, tmp = _temp_in(dest)
     os.close(fd)
-    try:
+    with _replacing(tmp, dest):
         yield tmp
-        _commit(tmp, dest)
-    except OSError as exc:
-        _unlink_quietly(tmp)
-        raise _wrap_os_error(exc, dest) from exc
-    except BaseException:
-        _unlink_quietly(tmp)
-        raise
 
 
 def write_text(path: str | PathLike[str], text: str, *, encoding: str = "utf-8") -> Path:
