@@ -658,6 +658,44 @@ class SensorStream:
                 and [i.attrs for i in self._intervals] == [i.attrs for i in other._intervals]
                 and _jsonable(self._metadata) == _jsonable(other._metadata))
 
+    # ---- the ecosystem (core.pandas, core.xarray, core.plot: imported when called) ---------------------------------
+    def to_pandas(self) -> Any:
+        """This stream as a :class:`pandas.DataFrame`: index ``time_s`` (s), one column per component named
+        ``"<sensor>.<quantity>[<component>]"`` (a scalar channel: its bare name), units, frames, kinds, rate,
+        intervals and metadata in ``attrs["inertia"]``; :meth:`from_pandas` reads it back exactly. Needs pandas
+        (``inertia[pandas]``); see :func:`inertia.core.pandas.stream_to_pandas`."""
+        from inertia.core.pandas import stream_to_pandas
+
+        return stream_to_pandas(self)
+
+    @classmethod
+    def from_pandas(cls, df: Any, *, rate: float | str | None = "auto", units: Mapping[str, str] | None = None,
+                    frames: Mapping[str, str] | None = None, kinds: Mapping[str, str] | None = None,
+                    metadata: Mapping[str, Any] | None = None) -> SensorStream:
+        """A stream from a DataFrame made by :meth:`to_pandas` (exactly), or a user's own with ``units=``
+        (``{channel: unit}``); ``rate`` in Hz, ``None`` for irregular, ``"auto"`` for the stored one. Raises
+        :class:`ValidationError` naming the column that cannot be mapped; see
+        :func:`inertia.core.pandas.stream_from_pandas`."""
+        from inertia.core.pandas import stream_from_pandas
+
+        return stream_from_pandas(df, rate=rate, units=units, frames=frames, kinds=kinds, metadata=metadata)
+
+    def to_xarray(self) -> Any:
+        """This stream as an :class:`xarray.Dataset`: coordinate ``time_s`` (s), one variable per channel with a
+        component dim (``component`` for x, y, z), ``units``/``frame``/``kind`` in each variable's attrs. Needs
+        xarray (``inertia[pandas]``); see :mod:`inertia.core.xarray`."""
+        from inertia.core.xarray import stream_to_xarray
+
+        return stream_to_xarray(self)
+
+    def plot(self, channels: str | Sequence[str] | None = None, *, ax: Any = None, **kwargs: Any) -> Any:
+        """A quick look: one axis per quantity (kind and unit), units on the axes, NaN gaps shaded; returns the
+        matplotlib ``Figure`` (no pyplot state). ``channels``: names or patterns (default all); ``ax``: an Axes
+        (or one per quantity) to draw into. See :func:`inertia.core.plot.plot_stream`."""
+        from inertia.core.plot import plot_stream
+
+        return plot_stream(self, channels, ax=ax, **kwargs)
+
     # ---- persistence ----------------------------------------------------------------------------------------
     def save(self, path: str | PathLike[str]) -> Path:
         """Save losslessly to ``.npz`` (numpy, always available) or ``.parquet`` (needs ``pyarrow``).

@@ -8,7 +8,7 @@ the window that label covers, and whether the window holds any NaN sample.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,6 +51,14 @@ class Windows:
 
     def __len__(self) -> int:
         return int(self.start.size)
+
+    def to_pandas(self, *, subject: Any = None, features: Mapping[str, Any] | None = None) -> Any:
+        """One row per window (``start_s``, ``stop_s``, ``start_index``, ``label``, ``label_fraction``, ``valid``,
+        then ``subject`` and ``features`` columns when given: ``{name: (n_windows,) or (n_windows, k) array}``) as a
+        :class:`pandas.DataFrame`; see :func:`inertia.core.pandas.windows_to_pandas`."""
+        from inertia.core.pandas import windows_to_pandas
+
+        return windows_to_pandas(self, subject=subject, features=features)
 
     def select(self, mask: NDArray[np.bool_]) -> Windows:
         """Only the windows where ``mask`` is True (e.g. ``w.select(w.valid & (w.label_fraction == 1))``)."""
