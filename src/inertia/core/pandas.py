@@ -277,7 +277,7 @@ def _values(df: pd.DataFrame, col: Any, kind: str) -> NDArray[Any]:
         if not np.array_equal(out, arr):
             bad = int(np.flatnonzero(out != arr)[0])
             expect = "integer codes" if kind == "label" else "True/False (or 0/1)"
-            raise ValidationError(f"column {col!r} (a {kind} channel) has {arr[bad]!r} at row {bad}; expected "
+            raise ValidationError(f"column {col!r} (a {kind} channel) has {arr[bad].item()!r} at row {bad}; expected "
                                   f"{expect}")
         return out
     return s.to_numpy(dtype=np.float64, na_value=np.nan)
