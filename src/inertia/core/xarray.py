@@ -23,8 +23,8 @@ import numpy as np
 
 from inertia.core import npz
 from inertia.core.errors import FileFormatError, ValidationError
-from inertia.core.stream import Channel, SensorStream
 from inertia.core.pandas import ATTRS_KEY, TIME_INDEX
+from inertia.core.stream import Channel, SensorStream
 
 if TYPE_CHECKING:
     import xarray as xr

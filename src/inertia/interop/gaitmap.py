@@ -18,14 +18,14 @@ algorithms expect NaN-free data: missing samples stay NaN here (fill them with `
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from inertia.core import units
 from inertia.core.errors import ValidationError
-from inertia.core.stream import Channel, SensorStream
 from inertia.core.pandas import require_pandas
+from inertia.core.stream import Channel, SensorStream
 
 if TYPE_CHECKING:
     import pandas as pd
