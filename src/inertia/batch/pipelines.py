@@ -1,0 +1,64 @@
+"""Pipelines for :func:`inertia.batch.run_batch`: picklable callables ``path -> result with save(path)``."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from inertia.core.errors import ValidationError
+from inertia.core.stream import SensorStream
+
+__all__ = ["OrientationPipeline"]
+
+
+@dataclass(frozen=True)
+class OrientationPipeline:
+    """Read a recording and estimate its IMU's orientation (:func:`inertia.orientation.api.estimate_orientation`).
+
+    Parameters are those of ``estimate_orientation`` (checked here, once, not per file); ``stream`` picks a stream
+    of a recording with several (default: the first, as ``inertia orientation estimate`` does). The result is a
+    stream with ``<sensor>.quat`` (``[w, x, y, z]``, sensor to earth; frame ``ENU`` for 9D, ``world`` for 6D).
+
+    Examples
+    --------
+    >>> from inertia.batch import OrientationPipeline
+    >>> OrientationPipeline(method="madgwick", beta=0.05).get_params()["beta"]
+    0.05
+    """
+
+    method: str = "vqf"
+    sensor: str | None = None
+    use_mag: bool = True
+    offline: bool = False
+    beta: float = 0.1
+    variant: str = "original_c"
+    stream: str | None = None
+
+    def __post_init__(self) -> None:
+        from inertia.orientation.api import METHODS, _method_params
+
+        if self.method not in METHODS:
+            raise ValidationError(f"unknown orientation method {self.method!r}; known: {', '.join(METHODS)}")
+        _method_params(self.method, None, {"offline": self.offline, "beta": self.beta, "variant": self.variant,
+                                           "backend": "numpy"})
+
+    def get_params(self) -> dict[str, Any]:
+        """The parameters (what a batch's completion record stores and compares)."""
+        return asdict(self)
+
+    def __call__(self, path: str | PathLike[str]) -> SensorStream:
+        """The orientation stream of the recording at ``path`` (see the class docstring)."""
+        from inertia.io.open import open_recording
+        from inertia.orientation.api import estimate_orientation
+
+        streams = open_recording(Path(path))
+        if self.stream is None:
+            stream = next(iter(streams.values()))
+        elif self.stream in streams:
+            stream = streams[self.stream]
+        else:
+            raise ValidationError(f"{str(path)!r} has no stream {self.stream!r}; it has {', '.join(streams)}")
+        return estimate_orientation(stream, self.method, sensor=self.sensor, use_mag=self.use_mag,
+                                    offline=self.offline, beta=self.beta, variant=self.variant)
