@@ -27,11 +27,20 @@ from inertia.batch.results import BatchProgress, BatchResult, FileOutcome, Progr
 from inertia.core.atomic import write_text
 from inertia.core.errors import ValidationError
 
-__all__ = ["BACKENDS", "MANIFEST_NAME", "STATE_DIR", "dask_available", "run_batch"]
+__all__ = ["BACKENDS", "LOCAL_CLUSTER_OPTIONS", "MANIFEST_NAME", "STATE_DIR", "dask_available", "run_batch"]
 
 BACKENDS = ("dask", "sequential")
 STATE_DIR = ".inertia-batch"  # completion records and the lock, under the output folder
 MANIFEST_NAME = "batch-manifest.json"
+LOCAL_CLUSTER_OPTIONS: dict[str, Any] = {
+    "threads_per_worker": 1,  # the filters hold the GIL: one process per input at a time
+    "processes": True,
+    "dashboard_address": None,
+    # the scheduler's health/metrics HTTP server on any free port of localhost (its default, 8787, warns when taken)
+    "scheduler_kwargs": {"dashboard_address": "127.0.0.1:0"},
+    "silence_logs": logging.ERROR,
+}
+"""How :func:`run_batch` starts its ``LocalCluster`` (the benchmark and the tests start theirs alike)."""
 _SUFFIX_RE = re.compile(r"^\.[A-Za-z0-9]+$")
 
 
@@ -137,8 +146,7 @@ def _run_dask(tasks: Sequence[Task], record: Callable[[Task, FileOutcome], None]
                 raise ValidationError(f"could not connect to the Dask scheduler {scheduler!r}: {exc}") from exc
         else:
             n_workers = n_workers or max(1, min(os.cpu_count() or 1, len(tasks)))
-            cluster = stack.enter_context(LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                                       dashboard_address=None, silence_logs=logging.ERROR))
+            cluster = stack.enter_context(LocalCluster(n_workers=n_workers, **LOCAL_CLUSTER_OPTIONS))
             client = stack.enter_context(Client(cluster))
         token = uuid.uuid4().hex[:8]
         futures = client.map(_on_worker, list(tasks), key=[f"inertia-batch-{token}-{t.index}" for t in tasks],
