@@ -15,29 +15,74 @@ app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination
 
 @app.command()
 def estimate(
-    file: Annotated[Path, typer.Argument(help="A recording any inertia reader knows (BROAD .mat, .npz, ...).")],
-    out: Annotated[Path, typer.Option("--out", help="Output stream (.npz or .parquet) with <sensor>.quat.")],
+    inputs: Annotated[list[Path], typer.Argument(
+        metavar="FILE_OR_DIR...",
+        help="Recordings any inertia reader knows (BROAD .mat, RepoIMU .csv, .npz, ...), or folders: walked for "
+             "every file a reader knows (hidden files and the --out folder left out).")],
+    out: Annotated[Path, typer.Option(
+        "--out", help="One input file: the output stream (.npz or .parquet) with <sensor>.quat. Several inputs or "
+                      "a folder: the output folder (created if absent): one <input's relative path>.npz per input, "
+                      "and batch-manifest.json.")],
     method: Annotated[str, typer.Option("--method", help="vqf | madgwick | accel_inclination")] = "vqf",
     sensor: Annotated[str | None, typer.Option("--sensor", help="Sensor name (default: the only IMU).")] = None,
     no_mag: Annotated[bool, typer.Option("--no-mag", help="6D: ignore the magnetometer.")] = False,
     offline: Annotated[bool, typer.Option("--offline", help="vqf: offline (forward-backward) variant.")] = False,
     beta: Annotated[float, typer.Option("--beta", help="madgwick: gain (rad/s).")] = 0.1,
     variant: Annotated[str, typer.Option("--variant", help="madgwick: original_c | fixed")] = "original_c",
+    workers: Annotated[int | None, typer.Option(
+        "--workers", min=1, help="Batch: worker processes of a local Dask cluster (default: the CPUs); 1 runs the "
+                                 "files one after another in this process.")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="Batch: address of a running Dask scheduler (tcp://HOST:8786) instead of a local "
+                            "cluster; its workers must see the input and output paths.")] = None,
+    out_format: Annotated[str, typer.Option("--format", help="Batch: output format, npz | parquet.")] = "npz",
+    redo: Annotated[bool, typer.Option(
+        "--redo", help="Batch: recompute inputs an earlier run finished (default: skip those whose output and "
+                       "completion record match the input file and these options).")] = False,
 ) -> None:
-    """Estimate the orientation of FILE's IMU and write it to OUT."""
-    from inertia.cli.main import STREAM_SUFFIXES, check_output, say
-    from inertia.io import broad  # noqa: F401  (registers the .mat reader)
-    from inertia.io.open import open_recording
-    from inertia.orientation.api import estimate_orientation
+    """Estimate the orientation of each input's IMU; write one stream per input ([w, x, y, z], sensor to earth).
 
-    check_output(out, suffixes=STREAM_SUFFIXES)
-    streams = open_recording(file)
-    stream = next(iter(streams.values()))
-    res = estimate_orientation(stream, method, sensor=sensor, use_mag=not no_mag, offline=offline, beta=beta,
-                               variant=variant)
-    path = res.save(out)
-    md = res.metadata
-    say(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
+    One input file with --out FILE writes that file. Several inputs or a folder run as a batch (on Dask with the
+    batch extra): a progress bar, a table of done/skipped/failed, exit code 1 if any input failed (after the others
+    finished); a re-run skips the inputs already done.
+    """
+    from inertia.batch import OrientationPipeline
+    from inertia.cli import _batch
+    from inertia.cli.main import STREAM_SUFFIXES, check_output, console, err_console, say
+    from inertia.core.errors import ValidationError
+
+    pipeline = OrientationPipeline(method=method, sensor=sensor, use_mag=not no_mag, offline=offline, beta=beta,
+                                   variant=variant)
+    if _batch.is_single_file(inputs, out):
+        _batch.check_single_options(**{"--workers": workers, "--scheduler": scheduler, "--redo": redo,
+                                       "--format": out_format != "npz"})
+        check_output(out, suffixes=STREAM_SUFFIXES)
+        res = pipeline(inputs[0])
+        path = res.save(out)
+        md = res.metadata
+        say(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
+        return
+    if out_format not in _batch.BATCH_FORMATS:
+        raise ValidationError(f"--format {out_format!r}: give one of {', '.join(_batch.BATCH_FORMATS)}")
+    _batch.check_batch_out(out, STREAM_SUFFIXES)
+    from inertia.batch import run_batch
+
+    backend = _batch.backend_for(workers, scheduler, lambda m: err_console.print(m, style="dim", markup=False))
+    result = _batch.run_with_progress(
+        lambda progress: run_batch(inputs, pipeline, out, suffix=f".{out_format}", resume=not redo,
+                                   progress=progress, **backend),
+        f"orientation {method} ({_batch.describe(backend)})", err_console)
+    for table in _batch.summary_tables(result):
+        console.print(table)
+    warned = sum(1 for o in result.outcomes if o.warnings)
+    if warned:
+        say(f"{warned} input(s) raised warnings: listed per input in the manifest")
+    say(f"{result.n_done + result.n_skipped} outputs in {result.out_dir}; manifest {result.manifest}; "
+        f"wall time {result.wall_time_s:.1f} s")
+    if result.n_failed:
+        err_console.print(f"error: {result.n_failed} of {len(result.outcomes)} inputs failed (listed above and in "
+                          f"{result.manifest})", markup=False, highlight=False)
+        raise typer.Exit(code=1)
 
 
 @app.command()
