@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -300,3 +302,63 @@ def test_orientation_pipeline_checks_its_parameters() -> None:
         OrientationPipeline(method="kalman")
     with pytest.raises(ValidationError, match="beta"):
         OrientationPipeline(method="madgwick", beta=-1.0)
+
+
+@pytest.mark.parametrize("folders", [["empty"], ["docs"], ["empty", "docs"]])
+def test_folders_without_recordings_refused(tmp_path: Path, folders: list[str]) -> None:
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "docs").mkdir()
+    for name in ("README.md", "a.json", "b.txt", "c.txt"):
+        (tmp_path / "docs" / name).write_text("x")
+    with pytest.raises(ValidationError, match="no file a reader knows") as exc:
+        run_batch([tmp_path / f for f in folders], OrientationPipeline(), tmp_path / "out", backend="sequential")
+    assert ("4 other files, e.g. 'README.md', 'a.json', 'b.txt', ..." in str(exc.value)) == ("docs" in folders)
+
+
+@dataclass(frozen=True)
+class _Unwritable:
+    errno_: int
+
+    def save(self, path: Path) -> Path:
+        raise OSError(self.errno_, os.strerror(self.errno_), str(path))
+
+
+@dataclass(frozen=True)
+class _FailingSave:
+    errno_: int
+
+    def __call__(self, path: Path) -> _Unwritable:
+        return _Unwritable(self.errno_)
+
+
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EACCES, errno.EROFS])
+def test_an_os_error_is_the_environment(inputs: Path, tmp_path: Path, code: int) -> None:
+    res = run_batch([inputs / "z.npz", inputs / "a"], _FailingSave(code), tmp_path / "out", backend="sequential")
+    assert res.n_failed == 2
+    for f in res.failures:
+        assert f.error["kind"] == "environment" and f.error["type"] in ("OSError", "PermissionError")
+        assert os.strerror(code) in f.error["message"]
+
+
+def test_an_interrupted_run_leaves_a_partial_manifest_and_no_lock(inputs: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+
+    def stop_after_two(p: BatchProgress) -> None:
+        if p.finished == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_batch([inputs], OrientationPipeline(), out, backend="sequential", progress=stop_after_two)
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert manifest["complete"] is False and manifest["counts"]["done"] == 2
+    res = run_batch([inputs], OrientationPipeline(), out, backend="sequential")  # the lock was released
+    assert (res.n_skipped, res.n_done) == (2, 2)
+
+
+def test_an_unreachable_scheduler_is_refused(inputs: Path, tmp_path: Path, monkeypatch) -> None:
+    pytest.importorskip("distributed", reason="the batch extra (dask, distributed) is not installed")
+    from inertia.batch import runner
+
+    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT_S", 1)
+    with pytest.raises(ValidationError, match=r"could not connect to the Dask scheduler 'tcp://127.0.0.1:9'"):
+        run_batch([inputs], OrientationPipeline(), tmp_path / "out", scheduler="tcp://127.0.0.1:9")

@@ -109,7 +109,7 @@ def find_inputs(paths: Sequence[str | PathLike[str]], *, exclude: Sequence[str |
     Raises
     ------
     ValidationError
-        No path given, or a path that does not exist.
+        No path given, a path that does not exist, or folders holding no file a reader knows.
     """
     if not paths:
         raise ValidationError("no input given: name at least one file or folder")
@@ -132,6 +132,10 @@ def find_inputs(paths: Sequence[str | PathLike[str]], *, exclude: Sequence[str |
         else:
             anchors.append(p.parent)
             found.setdefault(p, p)
+    if not found:
+        some = ", ".join(repr(p.name) for p in ignored[:3]) + (", ..." if len(ignored) > 3 else "")
+        raise ValidationError(f"no recording in {', '.join(repr(str(p)) for p in paths)}: no file a reader knows"
+                              + (f" ({len(ignored)} other files, e.g. {some})" if ignored else " (no files)"))
     base = Path(os.path.commonpath([str(a) for a in anchors]))
     files = sorted(found.values())
     return InputSet(base=base, files=files, ignored=sorted(set(ignored) - set(files)))

@@ -41,6 +41,7 @@ LOCAL_CLUSTER_OPTIONS: dict[str, Any] = {
     "silence_logs": logging.ERROR,
 }
 """How :func:`run_batch` starts its ``LocalCluster`` (the benchmark and the tests start theirs alike)."""
+SCHEDULER_TIMEOUT_S = 20  # how long to try to reach a scheduler address before giving up
 _SUFFIX_RE = re.compile(r"^\.[A-Za-z0-9]+$")
 
 
@@ -141,7 +142,7 @@ def _run_dask(tasks: Sequence[Task], record: Callable[[Task, FileOutcome], None]
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
             try:
-                client = stack.enter_context(Client(scheduler, timeout="20s"))
+                client = stack.enter_context(Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"))
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ValidationError(f"could not connect to the Dask scheduler {scheduler!r}: {exc}") from exc
         else:
