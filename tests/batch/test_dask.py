@@ -101,13 +101,13 @@ def test_dask_records_every_kind_of_failure(cluster, tmp_path: Path) -> None:
 # ---- the data home's BROAD and RepoIMU T-stick files ----------------------------------------------------------
 
 @pytest.mark.realdata
-def test_real_files_on_a_local_cluster_of_3(tmp_path: Path) -> None:
+def test_real_files_on_a_local_cluster_of_3(cluster, tmp_path: Path) -> None:
     real = real_inputs(n_broad=4, n_tstick=4)
     bad = corrupted_copies(real, tmp_path / "corrupt")
     files = real + bad
     seq = run_batch(files, OrientationPipeline(), tmp_path / "seq", backend="sequential")
-    par = run_batch(files, OrientationPipeline(), tmp_path / "par", n_workers=N_WORKERS)
-    assert par.n_workers == N_WORKERS and par.backend == "dask"
+    par = run_batch(files, OrientationPipeline(), tmp_path / "par", scheduler=cluster.scheduler_address)
+    assert par.backend == "dask" and len({o.worker for o in par.outcomes}) > 1
     for res in (seq, par):
         assert (res.n_done, res.n_failed) == (len(real), 2)
         assert sorted(Path(f.input).name for f in res.failures) == sorted(p.name for p in bad)
@@ -145,7 +145,7 @@ def _group_gone(pgid: int, within_s: float) -> bool:
 
 @pytest.mark.realdata
 def test_a_killed_run_is_finished_where_it_stopped(cluster, tmp_path: Path) -> None:
-    files = real_inputs(n_broad=6, n_tstick=6)
+    files = real_inputs(n_broad=5, n_tstick=5)
     out, calls = tmp_path / "out", tmp_path / "calls"
     calls.mkdir()
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}

@@ -362,3 +362,13 @@ def test_an_unreachable_scheduler_is_refused(inputs: Path, tmp_path: Path, monke
     monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT_S", 1)
     with pytest.raises(ValidationError, match=r"could not connect to the Dask scheduler 'tcp://127.0.0.1:9'"):
         run_batch([inputs], OrientationPipeline(), tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+
+
+def test_dask_backend_starts_its_own_local_cluster(inputs: Path, tmp_path: Path) -> None:
+    pytest.importorskip("distributed", reason="the batch extra (dask, distributed) is not installed")
+    seq = run_batch([inputs], OrientationPipeline(), tmp_path / "seq", backend="sequential")
+    par = run_batch([inputs], OrientationPipeline(), tmp_path / "par", n_workers=2)
+    assert (par.backend, par.n_workers, par.n_done) == ("dask", 2, 4)
+    assert all(o.worker.startswith("tcp://127.0.0.1:") for o in par.outcomes)
+    assert_same_streams(load_outputs(tmp_path / "seq"), load_outputs(tmp_path / "par"))
+    assert seq.n_workers is None

@@ -16,7 +16,7 @@ app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination
 @app.command()
 def estimate(
     inputs: Annotated[list[Path], typer.Argument(
-        metavar="FILE_OR_DIR...",
+        metavar="FILE_OR_DIR",
         help="Recordings any inertia reader knows (BROAD .mat, RepoIMU .csv, .npz, ...), or folders: walked for "
              "every file a reader knows (hidden files and the --out folder left out).")],
     out: Annotated[Path, typer.Option(
@@ -40,7 +40,8 @@ def estimate(
         "--redo", help="Batch: recompute inputs an earlier run finished (default: skip those whose output and "
                        "completion record match the input file and these options).")] = False,
 ) -> None:
-    """Estimate the orientation of each input's IMU; write one stream per input ([w, x, y, z], sensor to earth).
+    """Estimate the orientation of each input's IMU; write one stream per input (<sensor>.quat: quaternion w, x, y, z
+    scalar first, sensor to earth).
 
     One input file with --out FILE writes that file. Several inputs or a folder run as a batch (on Dask with the
     batch extra): a progress bar, a table of done/skipped/failed, exit code 1 if any input failed (after the others
