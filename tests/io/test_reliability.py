@@ -59,12 +59,13 @@ def test_check_samples_keeps_missing_nan_and_counts_it():
 
 def test_check_channels_notes_missing_once(tmp_path):
     from inertia.core.stream import Channel
+    from inertia.io._quirks import Quirks
 
     chans = {"a.pos": Channel(np.array([[0.0, 0, 0], [np.nan, 0, 0]]), "m", "world", kind="pos"),
              "b.pos": Channel(np.array([[np.nan, 0, 0], [np.nan, 0, 0]]), "m", "world", kind="pos"),
              "c.acc": Channel(np.zeros((2, 3)), "m/s^2", "sensor", kind="acc")}
-    quirks: list[str] = []
-    with pytest.warns(InertiaWarning, match=r"NaN \(missing\) samples kept in 2 channel\(s\): a\.pos 1, b\.pos 2"):
+    quirks = Quirks(tmp_path / "x")
+    with pytest.warns(InertiaWarning, match=r"x: NaN \(missing\) samples kept in 2 channel\(s\): a\.pos 1, b\.pos 2"):
         counts = check_channels(tmp_path / "x", chans, missing=True, quirks=quirks)
     assert counts == {"a.pos": 1, "b.pos": 2, "c.acc": 0} and len(quirks) == 1
     with pytest.raises(FileFormatError, match="sample 1, component 0 is NaN") as ei:

@@ -9,8 +9,8 @@
 - A declared sampling rate outside :data:`inertia.core.units.RATE_RANGE_HZ` (1e-6 to 1e7 Hz) is refused
   (:func:`check_rate`).
 - NaN is kept only where the format uses it for a missing sample (the reader says so with ``missing``); the
-  NaN samples are counted per channel in one :class:`~inertia.core.errors.InertiaWarning` and one note in
-  ``metadata["quirks"]``. Elsewhere NaN is refused like inf.
+  NaN samples are counted per channel in one note of the file's :class:`~inertia.io._quirks.Quirks` (an
+  :class:`~inertia.core.errors.InertiaWarning` and a line of ``metadata["quirks"]``). Elsewhere NaN is refused like inf.
 
 Readers call :func:`check_channels` on the channels they built (or :func:`check_samples` on one array) just before
 making the stream: one implementation, no copies.
@@ -18,7 +18,6 @@ making the stream: one implementation, no copies.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Collection, Mapping
 from os import PathLike
 
@@ -26,8 +25,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from inertia.core import units
-from inertia.core.errors import FileFormatError, InertiaWarning
+from inertia.core.errors import FileFormatError
 from inertia.core.stream import Channel
+from inertia.io._quirks import Quirks
 
 __all__ = ["check_channels", "check_rate", "check_samples", "note_missing"]
 
@@ -84,17 +84,15 @@ def check_samples(
     return int(nan.any(axis=1).sum())
 
 
-def note_missing(path: str | PathLike[str], counts: Mapping[str, int], quirks: list[str], *,
-                 stacklevel: int = 3) -> None:
-    """One :class:`InertiaWarning` and one ``quirks`` note for the NaN (missing) samples of ``counts``
-    (``{channel: samples}``; channels without NaN are left out). Nothing when no channel has any."""
+def note_missing(quirks: Quirks, counts: Mapping[str, int], *, stacklevel: int = 4) -> None:
+    """One note in ``quirks`` (an :class:`~inertia.core.errors.InertiaWarning` and a ``metadata["quirks"]`` line)
+    for the NaN (missing) samples of ``counts`` (``{channel: samples}``; channels without NaN are left out).
+    Nothing when no channel has any."""
     kept = {k: v for k, v in counts.items() if v}
     if not kept:
         return
     listed = ", ".join(f"{k} {v}" for k, v in list(kept.items())[:8]) + (" ..." if len(kept) > 8 else "")
-    msg = f"NaN (missing) samples kept in {len(kept)} channel(s): {listed}"
-    quirks.append(msg)
-    warnings.warn(f"{path}: {msg}", InertiaWarning, stacklevel=stacklevel)
+    quirks.note(f"NaN (missing) samples kept in {len(kept)} channel(s): {listed}", stacklevel=stacklevel)
 
 
 def check_channels(
@@ -103,8 +101,8 @@ def check_channels(
     *,
     missing: bool | Collection[str] = False,
     first_line: int | None = None,
-    quirks: list[str] | None = None,
-    stacklevel: int = 4,
+    quirks: Quirks | None = None,
+    stacklevel: int = 5,
 ) -> dict[str, int]:
     """:func:`check_samples` for every floating-point channel (label and mask channels are the reader's own).
 
@@ -118,7 +116,7 @@ def check_channels(
         ok = missing if isinstance(missing, bool) else name in missing
         counts[name] = check_samples(path, name, ch.data, ch.unit, missing=ok, first_line=first_line)
     if quirks is not None:
-        note_missing(path, counts, quirks, stacklevel=stacklevel)
+        note_missing(quirks, counts, stacklevel=stacklevel)
     return counts
 
 

@@ -26,17 +26,17 @@ from __future__ import annotations
 
 import json
 import re
-import warnings
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from inertia.core.errors import FileFormatError, InertiaWarning
+from inertia.core.errors import FileFormatError
 from inertia.core.stream import Channel, SensorStream
 from inertia.io._checks import check_rate, check_samples, note_missing
 from inertia.io._mat import MatFile, is_mat5
+from inertia.io._quirks import Quirks
 
 __all__ = ["BROAD_RATE_HZ", "can_read", "read_broad_trial"]
 
@@ -91,21 +91,19 @@ def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
     if not np.all(np.isin(movement[np.isfinite(movement)], (0.0, 1.0))) or not np.all(np.isfinite(movement)):
         raise FileFormatError(path, "expected only 0/1 values", field="movement")
 
-    quirks: list[str] = []
+    quirks = Quirks(path)
     # NaN marks an untracked sample of the optical reference only; the IMU fields have none
     nan_counts = {name: check_samples(path, name, values, unit, missing=name.startswith("opt_"))
                   for name, values, unit in (("imu_gyr", gyr, "rad/s"), ("imu_acc", acc, "m/s^2"),
                                              ("imu_mag", mag, "uT"), ("opt_quat", quat, "1"), ("opt_pos", pos, "m"))}
-    note_missing(path, nan_counts, quirks)
+    note_missing(quirks, nan_counts)
     with np.errstate(over="ignore", invalid="ignore"):  # absurd values (a corrupt file) overflow to inf
         norm = np.linalg.norm(quat, axis=1)
     bad = np.all(np.isfinite(quat), axis=1) & ~(np.abs(norm - 1.0) <= 1e-3)  # NaN rows stay as they are
     if bad.any():
         quat = quat.copy()
         quat[bad] = np.nan
-        msg = f"{int(bad.sum())} opt_quat rows not unit norm set to NaN"
-        quirks.append(msg)
-        warnings.warn(f"{path}: {msg}", InertiaWarning, stacklevel=2)
+        quirks.note(f"{int(bad.sum())} opt_quat rows not unit norm set to NaN")
 
     try:
         info_text = mat.string("info") if mat.has("info") else ""
@@ -122,7 +120,7 @@ def read_broad_trial(path: str | PathLike[str]) -> SensorStream:
         "group": m.group(2).lower() if m else None,
         "info": info_text,
         "reference_nan_samples": int((~np.all(np.isfinite(quat), axis=1)).sum()),
-        "quirks": quirks,
+        "quirks": quirks.as_metadata(),
     }
     meta.update(_trial_info(path, stem))
     channels = {

@@ -26,7 +26,6 @@ import json
 import math
 import re
 import struct
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from os import PathLike
@@ -37,9 +36,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core import units
-from inertia.core.errors import FileFormatError, InertiaWarning, UnitError, ValidationError
+from inertia.core.errors import FileFormatError, UnitError, ValidationError
 from inertia.core.stream import Channel, SensorStream
 from inertia.io._checks import check_rate, check_samples, note_missing
+from inertia.io._quirks import Quirks
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["MarkerSet", "can_read", "check_c3d_structure", "read_c3d"]
@@ -362,7 +362,7 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
     except Exception as exc:  # ezc3d raises RuntimeError, IndexError, ... on files it refuses
         raise FileFormatError(path, f"ezc3d cannot read the file ({type(exc).__name__}: {exc})") from None
 
-    quirks: list[str] = []
+    quirks = Quirks(path)
     rate_val = _param(c, "POINT", "RATE")
     try:
         rate = float(np.asarray(rate_val, dtype=np.float64).ravel()[0])
@@ -388,8 +388,7 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
     unit_str = str(unit_val[0]).strip() if unit_val else ""
     if not unit_str:
         unit_str = "mm"
-        quirks.append("POINT:UNITS missing; read as mm (the C3D default)")
-        warnings.warn(f"{path.name}: POINT:UNITS is missing; positions read as mm", InertiaWarning, stacklevel=2)
+        quirks.note("POINT:UNITS missing; positions read as mm (the C3D default)")
     try:
         u = units.normalize_unit(unit_str)
         if units.si_unit_of(u) != "m":
@@ -398,7 +397,8 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
         raise FileFormatError(path, f"POINT:UNITS {unit_str!r} is not a length unit ({exc})",
                               field="POINT:UNITS") from None
     xyz = units.convert(xyz, u, "m")
-    quirks.extend(facts.get("quirks", []))
+    for msg in facts.get("quirks", []):  # parameters the structure check found odd but not needed
+        quirks.note(msg, warn=False)
 
     labels_raw: list[str] = []
     for key in ("LABELS", "LABELS2", "LABELS3", "LABELS4"):
@@ -407,16 +407,16 @@ def read_c3d(path: str | PathLike[str]) -> MarkerSet:
             labels_raw.extend(str(x).strip() for x in v)
     if len(labels_raw) < n_markers:
         missing = n_markers - len(labels_raw)
-        quirks.append(f"{missing} marker(s) without a label named marker<k>")
+        quirks.note(f"{missing} marker(s) without a label named marker<k>", warn=False)
         labels_raw.extend(f"marker{k}" for k in range(len(labels_raw), n_markers))
     labels = tuple(labels_raw[:n_markers])
     # NaN is a missing marker sample (the format's residual < 0): kept and counted; inf or |x| > 1e8 m is damage
     counts = {f"POINT:{lb or k}": check_samples(path, f"POINT:{lb or k}", xyz[:, k], "m", missing=True)
               for k, lb in enumerate(labels)}
-    note_missing(path, counts, quirks)
+    note_missing(quirks, counts)
 
     first = int(c["header"]["points"].get("first_frame", 0))
     time = (first + np.arange(n_frames)) / rate
     meta = {"source": str(path), "format": "c3d", "units_in_file": unit_str, "first_frame": first,
-            "processor": facts.get("processor"), "quirks": quirks}
+            "processor": facts.get("processor"), "quirks": quirks.as_metadata()}
     return MarkerSet(time, rate, labels, xyz, meta)

@@ -14,7 +14,6 @@ time ``(k - 1) / 50`` s, so a label ``[start, end]`` becomes the interval ``[(st
 from __future__ import annotations
 
 import re
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from os import PathLike
@@ -23,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from inertia.core import units
-from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_samples
+from inertia.io._quirks import Quirks
 from inertia.io._text import parse_numeric, read_text, require_integral, sniff_text
 
 __all__ = [
@@ -224,9 +224,9 @@ def read_hapt_recording(
     m = _RAW_RE.match(p.name)
     if m is not None and m.group(1).lower() == "gyro" and gyro_path is None:
         p, gyro_path = _sibling(p, "acc"), p
-    quirks: list[str] = []
+    quirks = Quirks(p)
     acc = _read_raw(p, "g")
-    meta: dict[str, object] = {"source": str(p), "format": "hapt", "dataset": "hapt", "quirks": quirks,
+    meta: dict[str, object] = {"source": str(p), "format": "hapt", "dataset": "hapt",
                                "label_convention": "1-based sample numbers, end inclusive (assumed)"}
     experiment = user = None
     if m is not None:
@@ -238,15 +238,11 @@ def read_hapt_recording(
         gyr = _read_raw(g_path, "rad/s")
         meta["gyro_source"] = str(g_path)
     else:
-        msg = f"{p.name}: no gyroscope file beside it; the stream has phone.acc only"
-        warnings.warn(msg, InertiaWarning, stacklevel=2)
-        quirks.append(msg)
+        quirks.note("no gyroscope file beside it; the stream has phone.acc only")
     n = acc.shape[0]
     if gyr is not None and gyr.shape[0] != n:
         n = min(n, gyr.shape[0])
-        msg = f"acc has {acc.shape[0]} samples, gyro {gyr.shape[0]}: both cut to the first {n}"
-        warnings.warn(f"{p.name}: {msg}", InertiaWarning, stacklevel=2)
-        quirks.append(msg)
+        quirks.note(f"acc has {acc.shape[0]} samples, gyro {gyr.shape[0]}: both cut to the first {n}")
     channels = {"phone.acc": Channel(units.convert(acc[:n], "g", "m/s^2"), "m/s^2", frame="sensor", kind="acc")}
     if gyr is not None:
         channels["phone.gyr"] = Channel(gyr[:n], "rad/s", frame="sensor", kind="gyr")
@@ -285,9 +281,8 @@ def read_hapt_recording(
                 {"code": r.activity, "start_sample": r.start, "end_sample": r.end},
             ))
         if clipped or dropped:
-            msg = (f"{clipped} label interval(s) end after the last sample ({n}) and were clipped, "
-                   f"{dropped} start after it and were dropped")
-            warnings.warn(f"{p.name}: {msg}", InertiaWarning, stacklevel=2)
-            quirks.append(msg)
+            quirks.note(f"{clipped} label interval(s) end after the last sample ({n}) and were clipped, "
+                        f"{dropped} start after it and were dropped")
         meta["n_labels"] = len(intervals)
+    meta["quirks"] = quirks.as_metadata()
     return SensorStream.regular(RATE, channels, intervals=intervals, metadata=meta)

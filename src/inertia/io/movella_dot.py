@@ -19,7 +19,6 @@ this against the ``StartTime`` lines and fixes a disagreement, as in qmt ``shoul
 from __future__ import annotations
 
 import re
-import warnings
 from datetime import UTC, datetime
 from os import PathLike
 from pathlib import Path
@@ -27,10 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.recording import Recording
 from inertia.core.stream import Channel, SensorStream
 from inertia.io._checks import check_samples
+from inertia.io._quirks import Quirks
 from inertia.io._text import header_fields, parse_numeric, read_text, require_integral, sniff_text, split_header
 
 __all__ = ["NOMINAL_RATE", "can_read", "read_movella_dot_csv", "read_movella_dot_recording"]
@@ -148,15 +148,13 @@ def read_movella_dot_csv(
         if group is not None:
             check_samples(p, nm, data[:, j], group[1], first_line=first)
 
-    quirks: list[str] = []
+    quirks = Quirks(p)
     seg = _segment_name(segment if segment is not None else p.stem)
     if segment is not None and seg != segment:
         raise ValidationError(f"segment {segment!r} must be letters, digits, '_' or '-'")
     tag = preamble.get("DeviceTag")
     if segment is None and tag is not None and _segment_name(tag) != seg:
-        msg = (f"DeviceTag says {tag!r} but the file name says {seg!r}; the segment is taken from the file name")
-        warnings.warn(f"{p.name}: {msg}", InertiaWarning, stacklevel=2)
-        quirks.append(msg)
+        quirks.note(f"DeviceTag says {tag!r} but the file name says {seg!r}; the segment is taken from the file name")
 
     # --- time: unwrap SampleTimeFine, check against PacketCounter
     d_stf = np.diff(stf) % _WRAP_STF
@@ -197,9 +195,7 @@ def read_movella_dot_csv(
         rate = nominal
     if skipped:
         what = "filled with NaN rows" if rate is not None else "left as gaps in the (irregular) time stamps"
-        msg = f"PacketCounter skips {skipped} packet(s) at {int((d_pc > 1).sum())} place(s): {what}"
-        warnings.warn(f"{p.name}: {msg}", InertiaWarning, stacklevel=2)
-        quirks.append(msg)
+        quirks.note(f"PacketCounter skips {skipped} packet(s) at {int((d_pc > 1).sum())} place(s): {what}")
 
     if n_out != n:
         base_us = 1e6 / float(rate)  # type: ignore[arg-type]
@@ -232,7 +228,7 @@ def read_movella_dot_csv(
         "source": str(p), "format": "movella_dot_csv", "segment": seg, "recording": p.parent.name,
         "device_tag": tag, "preamble": preamble, "nominal_rate_hz": nominal, "skipped_packets": skipped,
         "sample_time_wraps": wraps, "packet_counter_wraps": pc_wraps, "first_packet": int(pc[0]), "rows": n,
-        "quirks": quirks,
+        "quirks": quirks.as_metadata(),
     }
     if ignored:
         meta["ignored_columns"] = ignored
@@ -274,7 +270,7 @@ def read_movella_dot_recording(
     for f in files:
         s = read_movella_dot_csv(f, fill_skipped=fill_skipped)
         streams[s.metadata["segment"]] = s
-    quirks: list[str] = []
+    quirks = Quirks(d)
     shifts: dict[str, float] = {}
     names = list(streams)
     ref = streams[names[0]]
@@ -295,11 +291,10 @@ def read_movella_dot_recording(
         if abs(residual) > clock_tolerance:
             msg = (f"SampleTimeFine of {nm} is {residual:+.3f} s off {names[0]}'s clock given their StartTime "
                    f"lines; {nm} shifted to follow StartTime (about one sample accurate)")
-            warnings.warn(f"{d.name}: {msg}", InertiaWarning, stacklevel=2)
-            quirks.append(msg)
+            quirks.note(msg)
             meta["quirks"] = [*meta.get("quirks", []), msg]
         shifts[nm] = shift
         meta["clock_shift_s"] = shift
         streams[nm] = s.replace(time=s.time + shift, metadata=meta)
     return Recording(streams, metadata={"source": str(d), "format": "movella_dot_csv", "recording": d.name,
-                                        "quirks": quirks, "clock_shift_s": shifts})
+                                        "quirks": quirks.as_metadata(), "clock_shift_s": shifts})

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import hashlib
 import re
-import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from os import PathLike
@@ -42,9 +41,10 @@ from typing import Any
 import numpy as np
 
 from inertia.core import units
-from inertia.core.errors import DatasetError, FileFormatError, InertiaWarning, UnitError, ValidationError
+from inertia.core.errors import DatasetError, FileFormatError, UnitError, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_channels
+from inertia.io._quirks import Quirks
 from inertia.io._text import check_increasing, parse_numeric, read_text, require_integral, sniff_text
 
 __all__ = [
@@ -156,8 +156,10 @@ def _sanitize(text: str) -> str:
     return re.sub(r"[^a-z0-9_\-]+", "_", text.lower()).strip("_") or "x"
 
 
-def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line: int) -> tuple[str, float]:
-    """(SI or declared unit, factor) such that ``value * factor`` is in that unit."""
+def _unit_of(raw_unit: str, formula: str, measure: str, quirks: Quirks, line: int, angvel: list[int]
+             ) -> tuple[str, float]:
+    """(SI or declared unit, factor) such that ``value * factor`` is in that unit; ``angvel`` collects the lines
+    of angular velocities stated in mm/s (one note for all of them)."""
     u = raw_unit.strip().lower()
     f = formula.replace(" ", "")
     scaled = "*1000" in f
@@ -168,7 +170,7 @@ def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line:
     if u in ("unknown", "none"):
         return ("1" if u == "none" else "a.u."), (1e-3 if scaled else 1.0)
     if u == "mm/s" and measure.startswith("AngVel"):
-        quirks.append(f"mm/s:{line}")
+        angvel.append(line)
         return "a.u.", (1e-3 if scaled else 1.0)
     if u.startswith("logical"):
         return "1", 1.0
@@ -176,7 +178,7 @@ def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line:
     try:
         declared = units.normalize_unit(aliases.get(u, raw_unit.strip()))
     except UnitError:
-        quirks.append(f"column_names.txt line {line}: unknown unit {raw_unit!r}; kept as a.u.")
+        quirks.note(f"line {line}: unknown unit {raw_unit!r}; kept as a.u.", stacklevel=4)
         return "a.u.", 1.0
     si = units.si_unit_of(declared)
     return si, float(units.convert(1.0, declared, si))
@@ -214,7 +216,8 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
     """
     p = Path(path)
     text = read_text(p, encoding="latin-1")
-    quirks: list[str] = []
+    quirks = Quirks(p)
+    angvel: list[int] = []
     cols: list[OpportunityColumn] = []
     in_labels = False
     for lineno, raw in enumerate(text.split("\n"), start=1):
@@ -253,17 +256,15 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
         formula = mv.group(1) if mv else ""
         words = name.split()
         sensor, qty, comp, kind, frame = _map_sensor(words)
-        unit, factor = _unit_of(raw_unit, formula, words[-1], quirks, lineno)
+        unit, factor = _unit_of(raw_unit, formula, words[-1], quirks, lineno, angvel)
         cols.append(OpportunityColumn(number, name, "sensor", lineno, raw_unit=raw_unit, formula=formula,
                                       channel=f"{sensor}.{qty}", component=comp, kind=kind, frame=frame,
                                       unit=unit, factor=factor))
     if not cols:
         raise FileFormatError(p, "no 'Column:' lines found")
     # duplicate components inside a channel (KNIFE1/KNIFE2 say accX three times)
-    angvel = [q.split(":")[1] for q in quirks if q.startswith("mm/s:")]
-    quirks = [q for q in quirks if not q.startswith("mm/s:")]
     if angvel:
-        quirks.append(f"{len(angvel)} angular-velocity columns (lines {angvel[0]}-{angvel[-1]}) state the unit "
+        quirks.note(f"{len(angvel)} angular-velocity columns (lines {angvel[0]}-{angvel[-1]}) state the unit "
                       "'mm/s'; kept as a.u. (value / 1000 per their formula)")
     dup_notes: list[str] = []
     groups: dict[str, list[int]] = {}
@@ -282,15 +283,13 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
             cols[i] = _replace(cols[i], component=c)
         dup_notes.append(f"{ch} (columns {cols[idx[0]].index}-{cols[idx[-1]].index})")
     if dup_notes:
-        quirks.append(f"{len(dup_notes)} accelerometers name their three columns 'accX' three times, taken as "
+        quirks.note(f"{len(dup_notes)} accelerometers name their three columns 'accX' three times, taken as "
                       f"x, y, z in column order: {', '.join(dup_notes)}")
     for ch, idx in groups.items():
         if len({cols[i].unit for i in idx}) > 1:
             i = idx[-1]
             raise FileFormatError(p, f"channel {ch} mixes units {sorted({cols[j].unit for j in idx})}",
                                   line=cols[i].line, field=cols[i].name)
-    if quirks:
-        warnings.warn(f"{p.name}: " + "; ".join(quirks), InertiaWarning, stacklevel=2)
     return OpportunityColumns(tuple(cols), str(p), tuple(quirks))
 
 
@@ -406,7 +405,7 @@ def read_opportunity_dat(
             vals, comps = vals[:, 0], ()
         channels[ch] = Channel(vals, first.unit, frame=first.frame, components=comps, kind=first.kind)
         nan_counts[ch] = int(np.isnan(vals).any(axis=-1).sum()) if vals.ndim == 2 else int(np.isnan(vals).sum())
-    quirks = list(cols.quirks)
+    quirks = Quirks(p, cols.quirks)  # the column names' quirks, warned about when that file was read
     # NaN is a lost wireless sample (the data set's convention): kept, counted in a warning and the quirks
     check_channels(p, channels, missing=True, first_line=1, quirks=quirks)
     intervals: list[Interval] = []
@@ -423,7 +422,7 @@ def read_opportunity_dat(
                                           {"code": code}))
     meta: dict[str, Any] = {"source": str(p), "format": "opportunity_dat", "dataset": "opportunity",
                             "nominal_rate_hz": NOMINAL_RATE, "column_names": cols.source,
-                            "nan_samples": nan_counts, "quirks": quirks}
+                            "nan_samples": nan_counts, "quirks": quirks.as_metadata()}
     m = re.match(r"^S(\d+)-(ADL\d+|Drill)\.dat$", p.name, re.IGNORECASE)
     if m:
         meta["subject"] = int(m.group(1))

@@ -44,7 +44,6 @@ and a missing or unexpected header; each error names the file, the 1-based line 
 from __future__ import annotations
 
 import re
-import warnings
 from os import PathLike
 from pathlib import Path
 from typing import Any, Literal
@@ -52,9 +51,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import Channel, SensorStream
 from inertia.io._checks import check_samples
+from inertia.io._quirks import Quirks, drop_repeated_times
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["COLUMNS", "QUAT_NORM_TOL", "TSTICK_RATE_HZ", "can_read", "parse_repoimu_name", "read_repoimu"]
@@ -225,43 +225,25 @@ def read_repoimu(
                     (8, "rad/s"), (9, "rad/s"), (10, "rad/s"), (11, "a.u."), (12, "a.u."), (13, "a.u.")):
         check_samples(path, COLUMNS[j], data[:, j], unit, missing=j < 5, first_line=3)
 
-    quirks: list[str] = []
+    quirks = Quirks(path)
     meta: dict[str, Any] = {"source": str(path), "format": "repoimu-csv", "dataset": "repoimu"}
     meta.update(parse_repoimu_name(path))
     meta["header_variant"] = "trailing ';'" if lines[0].endswith(";") else "Time/s, no trailing ';'"
     if b"\r\n" in raw:
         meta["line_ends"] = "CRLF"
     if comma_lines:
-        msg = (f"{path.name}: decimal comma read as a decimal point on line(s) "
-               f"{', '.join(map(str, comma_lines[:10]))}{' ...' if len(comma_lines) > 10 else ''}")
-        warnings.warn(msg, InertiaWarning, stacklevel=2)
-        quirks.append(f"decimal comma on line(s) {comma_lines}")
+        quirks.note(f"decimal comma read as a decimal point on line(s) "
+                    f"{', '.join(map(str, comma_lines[:10]))}{' ...' if len(comma_lines) > 10 else ''}")
         meta["decimal_comma_lines"] = comma_lines
 
-    time = data[:, 0]
-    if not np.all(np.isfinite(time)):
-        bad = int(np.flatnonzero(~np.isfinite(time))[0])
-        raise FileFormatError(path, f"time must be a finite number, got {time[bad]}", line=bad + 3, field="time")
-    dt = np.diff(time)
-    if np.any(dt < 0):
-        bad = int(np.flatnonzero(dt < 0)[0]) + 1
-        raise FileFormatError(path, f"time goes back from {time[bad - 1]!r} s to {time[bad]!r} s "
-                                    "(rows must be in time order)", line=bad + 3, field="time")
-    dup = np.flatnonzero(dt == 0) + 1  # row indices (0-based in data) of the later duplicate
+    dup = drop_repeated_times(quirks, data[:, 0], first_line=3, what="row", refuse=on_duplicate == "raise",
+                              rows=data)
     if dup.size:
-        dup_lines = [int(i) + 3 for i in dup]
-        if on_duplicate == "raise":
-            raise FileFormatError(path, f"time stamp {time[dup[0]]!r} s repeats the previous row's",
-                                  line=dup_lines[0], field="time")
-        identical = int(sum(np.array_equal(data[i], data[i - 1], equal_nan=True) for i in dup))
-        warnings.warn(f"{path.name}: {dup.size} repeated time stamp(s); kept the first row and dropped the later "
-                      f"one on line(s) {', '.join(map(str, dup_lines[:10]))}{' ...' if dup.size > 10 else ''} "
-                      f"({identical} identical to the row before)", InertiaWarning, stacklevel=2)
-        quirks.append(f"dropped {dup.size} row(s) repeating the previous time stamp (kept the first)")
-        meta["duplicate_time_rows"] = dup_lines
-        meta["duplicate_time_identical"] = identical
+        meta["duplicate_time_rows"] = [int(i) + 3 for i in dup]
+        meta["duplicate_time_identical"] = int(sum(np.array_equal(data[i], data[i - 1], equal_nan=True)
+                                                   for i in dup))
         data = np.delete(data, dup, axis=0)
-        time = data[:, 0]
+    time = data[:, 0]
     meta["samples_in_file"] = int(time.size + dup.size)
 
     quat = data[:, 1:5].copy()
@@ -276,17 +258,13 @@ def read_repoimu(
     meta["reference_nonunit_rows"] = int(nonunit.sum())
     meta["reference_valid_rows"] = int(good.sum())
     if zero.all():
-        quirks.append("no reference: the Vicon quaternion is all zeros (opt.quat is NaN)")
-    elif zero.any():
-        quirks.append(f"{int(zero.sum())} all-zero Vicon quaternion row(s) set to NaN")
-    if nonunit.any():
+        quirks.note("no reference: the Vicon quaternion is all zeros (opt.quat is NaN)")
+    elif bad_ref.any():
         finite = norm[nonunit][np.isfinite(norm[nonunit])]
-        lowest = f" (norm down to {float(finite.min()):.3g})" if finite.size else ""
-        quirks.append(f"{int(nonunit.sum())} Vicon quaternion row(s) with |norm - 1| > {QUAT_NORM_TOL} set to NaN"
-                      + lowest)
-    if bad_ref.any():
-        warnings.warn(f"{path.name}: {int(bad_ref.sum())} of {bad_ref.size} reference quaternion row(s) are zero or "
-                      f"not of unit norm; set to NaN in opt.quat", InertiaWarning, stacklevel=2)
+        lowest = f", norm down to {float(finite.min()):.3g}" if finite.size else ""
+        quirks.note(f"{int(bad_ref.sum())} of {bad_ref.size} reference quaternion row(s) are zero or not of unit "
+                    f"norm; set to NaN in opt.quat ({int(zero.sum())} all zeros, {int(nonunit.sum())} with "
+                    f"|norm - 1| > {QUAT_NORM_TOL}{lowest})")
 
     chans = {
         "imu.acc": Channel(data[:, 5:8], "m/s^2", "sensor", kind="acc"),
@@ -302,12 +280,11 @@ def read_repoimu(
         if err <= 1e-6:
             rate = TSTICK_RATE_HZ
         elif meta.get("kit") == "TStick":
-            warnings.warn(f"{path.name}: T-stick time stamps are not regular at {TSTICK_RATE_HZ:g} Hz (off by up "
-                          f"to {err:.3g} s); reading it as irregular", InertiaWarning, stacklevel=2)
-            quirks.append(f"T-stick time not regular at {TSTICK_RATE_HZ:g} Hz; rate=None")
+            quirks.note(f"T-stick time stamps are not regular at {TSTICK_RATE_HZ:g} Hz (off by up to {err:.3g} s); "
+                        "read as irregular (rate=None)")
     elif meta.get("kit") == "TStick":
         rate = TSTICK_RATE_HZ
-    meta["quirks"] = quirks
+    meta["quirks"] = quirks.as_metadata()
     try:
         return SensorStream(time, chans, rate=rate, metadata=meta)
     except ValidationError as exc:  # pragma: no cover - the checks above should catch everything

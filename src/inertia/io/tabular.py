@@ -27,6 +27,7 @@ from inertia.core import units
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import KINDS, Channel, SensorStream
 from inertia.io._checks import check_channels
+from inertia.io._quirks import Quirks
 from inertia.io._sniff import require_regular_file
 from inertia.io._text import check_increasing, header_fields, parse_numeric, read_text, sniff_text, split_header
 
@@ -305,10 +306,10 @@ def read_imu_table(path: str | PathLike[str], mapping: ColumnMapping) -> SensorS
                 raise FileFormatError(p, "expected 0/1 mask values", field=spec.columns[0])
         ch = Channel(vals, spec.unit, frame=spec.frame, components=spec.components, kind=spec.kind)
         channels[name] = ch.to_si() if mapping.to_si else ch
-    quirks: list[str] = []
+    quirks = Quirks(p, mapping.metadata.get("quirks", ()))
     # a generic table marks a missing sample with NaN (or an empty field): kept and counted
     check_channels(p, channels, missing=True, first_line=None if is_parquet else first_line, quirks=quirks)
     meta = {"source": str(p), "format": "parquet_table" if is_parquet else "text_table", "rows": n,
             "mapping": mapping.to_dict(), **dict(mapping.metadata)}
-    meta["quirks"] = [*meta.get("quirks", []), *quirks]
+    meta["quirks"] = quirks.as_metadata()
     return SensorStream(time, channels, rate=rate, metadata=meta)

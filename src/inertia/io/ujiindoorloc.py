@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from inertia.core.errors import FileFormatError
 from inertia.io._checks import check_samples
+from inertia.io._quirks import Quirks
 from inertia.io._text import header_fields, parse_numeric, read_text, require_integral, sniff_text, split_header
 
 __all__ = ["NOT_HEARD", "FingerprintTable", "can_read", "read_ujiindoorloc"]
@@ -149,13 +150,14 @@ def read_ujiindoorloc(path: str | PathLike[str]) -> FingerprintTable:
     ints = rest[:, 2:].astype(np.int64)
     no_wap = int((~np.isfinite(rssi)).all(axis=1).sum())
     meta: dict[str, Any] = {"source": str(p), "format": "ujiindoorloc", "dataset": "ujiindoorloc",
-                            "rows": int(data.shape[0]), "waps": n_waps, "rows_without_any_wap": no_wap,
-                            "quirks": []}
+                            "rows": int(data.shape[0]), "waps": n_waps, "rows_without_any_wap": no_wap}
+    quirks = Quirks(p)  # facts of the data set, documented in its description: recorded, not warned
     if no_wap:
-        meta["quirks"].append(f"{no_wap} rows hear no access point at all (every RSSI is {NOT_HEARD}); kept")
+        quirks.note(f"{no_wap} rows hear no access point at all (every RSSI is {NOT_HEARD}); kept", warn=False)
     zero_cols = [nm for nm, j in (("SPACEID", 2), ("RELATIVEPOSITION", 3), ("USERID", 4)) if not ints[:, j].any()]
     if zero_cols and data.shape[0]:
-        meta["quirks"].append(f"{', '.join(zero_cols)} are 0 in every row (not recorded in this file); kept as 0")
+        quirks.note(f"{', '.join(zero_cols)} are 0 in every row (not recorded in this file); kept as 0", warn=False)
+    meta["quirks"] = quirks.as_metadata()
     cols = {f: np.ascontiguousarray(ints[:, k]) for k, f in enumerate(_INT_FIELDS)}
     return FingerprintTable(rssi=rssi, longitude=lon.copy(), latitude=lat.copy(), **cols,
                             wap_names=tuple(names[:n_waps]), metadata=meta)

@@ -45,7 +45,6 @@ import gzip
 import logging
 import re
 import struct
-import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from os import PathLike
@@ -55,10 +54,11 @@ from typing import Any
 import numpy as np
 
 from inertia.core import units
-from inertia.core.errors import FileFormatError, InertiaWarning, UnitError, ValidationError
+from inertia.core.errors import FileFormatError, UnitError, ValidationError
 from inertia.core.recording import Recording
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_channels
+from inertia.io._quirks import Quirks, drop_repeated_times
 from inertia.io._sniff import head_bytes, read_bytes
 
 __all__ = ["can_read", "check_xdf_structure", "read_xdf"]
@@ -291,7 +291,7 @@ def _quat_order(labels: tuple[str, ...]) -> tuple[int, ...] | None:
     return tuple(last.index(c) for c in "wxyz")
 
 
-def _numeric_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any]) -> SensorStream:
+def _numeric_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any], quirks: Quirks) -> SensorStream:
     info = s["info"]
     ts = np.asarray(s["time_stamps"], dtype=np.float64)
     values = np.asarray(s["time_series"], dtype=np.float64)
@@ -341,33 +341,15 @@ def _numeric_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any
         units_in_file[name] = file_units
     meta["units_in_file"] = units_in_file
     # NaN is how LSL outlets send a missing value: kept and counted; inf or an impossible value is damage
-    check_channels(path, chans, missing=True, quirks=meta.setdefault("quirks", []), stacklevel=5)
-    ts, keep = _increasing(path, key, ts, meta)
-    chans = {nm: ch.replace(data=ch.data[keep]) for nm, ch in chans.items()} if keep is not None else chans
+    check_channels(path, chans, missing=True, quirks=quirks, stacklevel=6)
+    dup = drop_repeated_times(quirks, ts, field=f"stream {key}", context=f"stream {key}: ",
+                              hint="; try dejitter_timestamps/synchronize_clocks settings")
+    if dup.size:
+        meta["duplicate_time_samples"] = [int(i) for i in dup]
+        ts = np.delete(ts, dup)
+        chans = {nm: ch.replace(data=np.delete(ch.data, dup, axis=0)) for nm, ch in chans.items()}
+    meta["quirks"] = quirks.as_metadata()
     return SensorStream(ts, chans, rate=_rate(ts, meta), metadata=meta)
-
-
-def _increasing(path: Path, key: str, ts: np.ndarray, meta: dict[str, Any]) -> tuple[np.ndarray, Any]:
-    """Drop the later sample of a repeated time stamp (warn); refuse time going back."""
-    if ts.size < 2:
-        return ts, None
-    if not np.all(np.isfinite(ts)):
-        raise FileFormatError(path, "time stamps must be finite", field=f"stream {key}")
-    dt = np.diff(ts)
-    if np.any(dt < 0):
-        bad = int(np.flatnonzero(dt < 0)[0]) + 1
-        raise FileFormatError(path, f"time stamps go back at sample {bad + 1} ({ts[bad - 1]!r} -> {ts[bad]!r} s); "
-                                    "try dejitter_timestamps/synchronize_clocks settings", field=f"stream {key}")
-    dup = np.flatnonzero(dt == 0) + 1
-    if not dup.size:
-        return ts, None
-    warnings.warn(f"{path.name}, stream {key}: {dup.size} repeated time stamp(s); kept the first sample and dropped "
-                  "the later one", InertiaWarning, stacklevel=4)
-    meta.setdefault("quirks", []).append(f"dropped {dup.size} sample(s) repeating the previous time stamp")
-    meta["duplicate_time_samples"] = [int(i) for i in dup]
-    keep = np.ones(ts.size, dtype=bool)
-    keep[dup] = False
-    return ts[keep], keep
 
 
 def _rate(ts: np.ndarray, meta: dict[str, Any]) -> float | None:
@@ -382,16 +364,14 @@ def _rate(ts: np.ndarray, meta: dict[str, Any]) -> float | None:
     return None
 
 
-def _marker_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any]) -> SensorStream:
+def _marker_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any], quirks: Quirks) -> SensorStream:
     ts = np.asarray(s["time_stamps"], dtype=np.float64)
     texts = [" | ".join(str(v) for v in row) if len(row) != 1 else str(row[0]) for row in s["time_series"]]
     if ts.size and not np.all(np.isfinite(ts)):
         raise FileFormatError(path, "marker time stamps must be finite", field=f"stream {key}")
     order = np.argsort(ts, kind="stable")
     if np.any(np.diff(ts) < 0):
-        warnings.warn(f"{path.name}, stream {key}: marker time stamps are not in time order; markers sorted by time",
-                      InertiaWarning, stacklevel=3)
-        meta.setdefault("quirks", []).append("marker time stamps out of order; sorted by time")
+        quirks.note(f"stream {key}: marker time stamps are not in time order; markers sorted by time", stacklevel=5)
     intervals = [Interval(float(ts[i]), float(ts[i]), texts[i], track="marker",
                           attrs={"stream": key, "index": int(i)}) for i in order]
     at_time: dict[float, list[str]] = {}
@@ -403,11 +383,12 @@ def _marker_stream(path: Path, key: str, s: dict[str, Any], meta: dict[str, Any]
     codes = np.array([labels.index(j) for j in joined], dtype=np.int64)
     meta["marker_labels"] = labels
     meta["markers"] = len(texts)
+    meta["quirks"] = quirks.as_metadata()
     chans = {f"{key}.marker": Channel(codes, "1", "none", kind="label")}
     return SensorStream(times, chans, rate=None, intervals=intervals, metadata=meta)
 
 
-def _note_unusual(path: Path, key: str, name: str, s: dict[str, Any], meta: dict[str, Any]) -> None:
+def _note_unusual(quirks: Quirks, key: str, name: str, s: dict[str, Any], meta: dict[str, Any]) -> None:
     """Warn about and note what a valid file may hold but a user should know: a stream without a name (named
     ``stream<id>``) or without samples (kept, empty). A stream without a nominal rate is XDF's irregular stream
     (marker streams are); it is only described (``metadata["rate_note"]``)."""
@@ -419,8 +400,7 @@ def _note_unusual(path: Path, key: str, name: str, s: dict[str, Any], meta: dict
     if not meta["nominal_srate"]:
         meta["rate_note"] = "no nominal rate (an irregular stream in XDF's terms): rate=None"
     for note in notes:
-        meta.setdefault("quirks", []).append(note)
-        warnings.warn(f"{path.name}: {note}", InertiaWarning, stacklevel=4)
+        quirks.note(note, stacklevel=5)
 
 
 class _Collect(logging.Handler):
@@ -478,9 +458,9 @@ def read_xdf(
     finally:
         log.removeHandler(handler)
     errors = [m for level, m in handler.records if level >= logging.ERROR]
-    quirks = [f"pyxdf: {m}" for m in errors]
+    quirks = Quirks(path)
     for m in errors:
-        warnings.warn(f"{path.name}: pyxdf reported: {m}", InertiaWarning, stacklevel=2)
+        quirks.note(f"pyxdf reported: {m}")
     if not streams:
         raise FileFormatError(path, "the file holds no streams")
     out: dict[str, SensorStream] = {}
@@ -506,16 +486,17 @@ def read_xdf(
                       else "the stream's own LSL clock (clock offsets not applied)"),
             "dejittered": bool(dejitter_timestamps),
         }
-        _note_unusual(path, key, name, s, meta)
-        reader: Callable[[Path, str, dict[str, Any], dict[str, Any]], SensorStream]
+        stream_quirks = Quirks(path)
+        _note_unusual(stream_quirks, key, name, s, meta)
+        reader: Callable[[Path, str, dict[str, Any], dict[str, Any], Quirks], SensorStream]
         reader = _marker_stream if fmt == "string" else _numeric_stream
         try:
-            out[key] = reader(path, key, s, meta)
+            out[key] = reader(path, key, s, meta, stream_quirks)
         except (ValidationError, ValueError, TypeError) as exc:
             if isinstance(exc, FileFormatError):
                 raise
             raise FileFormatError(path, f"stream {name!r}: {exc}", field=f"stream {key}") from None
-    rec_meta = {"source": str(path), "format": "xdf", "quirks": quirks,
+    rec_meta = {"source": str(path), "format": "xdf", "quirks": quirks.as_metadata(),
                 "pyxdf_log": [m for _, m in handler.records],
                 "clock_sync": {"synchronize_clocks": synchronize_clocks, "dejitter_timestamps": dejitter_timestamps,
                                "handle_clock_resets": True},
