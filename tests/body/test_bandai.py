@@ -9,6 +9,7 @@ import pytest
 from inertia.body import Motion
 from inertia.body.naming import BODY_SEGMENTS
 from inertia.core import rotations as rot
+from inertia.datasets.bandai import read_bandai_motion
 from inertia.io.bvh import read_bvh
 from tests.body.test_reference import bvh_joint_positions
 from tests.conftest import dataset_dir
@@ -25,7 +26,7 @@ def _files():
 
 def test_one_walk_file_quickly():
     f = next(p for p in _files() if p.name == "dataset-1_walk_normal_001.bvh")
-    m = Motion.from_bvh(f)
+    m = read_bandai_motion(f)
     assert m.n_segments == 22 and m.rate == 30.0
     assert m.labels["content"] == "walk" and m.labels["style"] == "normal" and m.labels["take"] == 1
     assert set(BODY_SEGMENTS) <= set(m.skeleton.aliases)
@@ -48,7 +49,7 @@ def test_fk_round_trip_every_file():
     worst_pose = worst_exact = 0.0
     for f in files:
         d = read_bvh(f)
-        m = Motion.from_bvh(f)
+        m = read_bandai_motion(f)
         if first is None:
             first = d
         assert d.joints == first.joints and d.parents.tolist() == first.parents.tolist(), f.name
@@ -82,10 +83,10 @@ def test_export_reimports_identically(tmp_path):
     files = sorted(set(every[::4]) | set(firsts.values()))
     contents = set()
     for f in files:
-        m = Motion.from_bvh(f)
+        m = read_bandai_motion(f)
         contents.add((m.labels["dataset"], m.labels["content"]))
         out = m.to_bvh(tmp_path / "out.bvh")
-        m2 = Motion.from_bvh(out, labels=False)
+        m2 = Motion.from_bvh(out)
         assert m2.skeleton.names == m.skeleton.names
         assert read_bvh(out).channels == read_bvh(f).channels
         np.testing.assert_allclose(m2.skeleton.offsets, m.skeleton.offsets, atol=1e-9, err_msg=f.name)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inertia.body import Motion, example_motion
-from inertia.body.bvh_writer import bvh_text, write_bvh
+from inertia.body.bvh_motion import bvh_text, write_bvh
 from inertia.core import rotations as rot
 from inertia.core.errors import ValidationError
 from inertia.io.bvh import parse_bvh, read_bvh

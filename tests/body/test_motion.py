@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from inertia.body import Motion, example_motion, parse_bandai_name
+from inertia.body import Motion, example_motion
 from inertia.core import rotations as rot
 from inertia.core.errors import InertiaWarning, ValidationError
 from inertia.io.bvh import read_bvh
@@ -92,28 +92,6 @@ def test_missing_end_site_fallback(tmp_path):
     assert "without End Site ['Head']" in " ".join(m.metadata["quirks"])
 
 
-def test_labels_from_json_cfg_and_name(tmp_path):
-    root = tmp_path / "Bandai-Namco-Research-Motiondataset-1"
-    (root / "data").mkdir(parents=True)
-    (root / "cfg").mkdir()
-    (root / "cfg" / "content_label.txt").write_text("dataset-1_walk\ndataset-1_walk-back\n")
-    (root / "cfg" / "style_label.txt").write_text("dataset-1_normal\ndataset-1_not-confident\n")
-    p = _write(root / "data", THREE_CH.replace(" nan ", " 0 "), "dataset-1_walk-back_not-confident_003.bvh")
-    p.with_suffix(".json").write_text(json.dumps({"content": 1, "style": 1}))
-    m = Motion.from_bvh(p)
-    assert m.labels == {"dataset": "dataset-1", "content": "walk-back", "task": "walk-back",
-                        "style": "not-confident", "take": 3, "content_id": 1, "style_id": 1}
-    # a JSON that contradicts the name: warned, the JSON wins
-    p.with_suffix(".json").write_text(json.dumps({"content": 0, "style": 1}))
-    with pytest.warns(InertiaWarning, match="file name says 'walk-back'"):
-        m = Motion.from_bvh(p)
-    assert m.labels["content"] == "walk"
-    assert parse_bandai_name("dataset-2_raise-up-both-hands_youthful_012") == {
-        "dataset": "dataset-2", "content": "raise-up-both-hands", "task": "raise-up-both-hands",
-        "style": "youthful", "take": 12}
-    assert parse_bandai_name("walk01") == {}
-
-
 def test_motion_validation_and_access():
     m = example_motion(10)
     assert m.position("hand_left").shape == (10, 3) and m.orientation("pelvis").shape == (10, 4)
@@ -182,14 +160,12 @@ def test_fuzz_values_into_motion(pos, token):
     assert m.positions.shape == (d.n_frames, d.n_joints, 3)
 
 
-def test_open_recording_reads_bvh_once_body_is_imported(tmp_path):
-    import inertia.body  # noqa: F401  (registers ".bvh")
-    from inertia.io.open import open_recording
-
-    src = tmp_path / "three.bvh"
-    src.write_text(THREE_CH.replace(" nan ", " 0 "))
-    s = open_recording(src)["motion"]
-    assert s.rate == 30.0 and "Head.quat" in s.channels and s.channels["Head.pos"].unit == "m"
+def test_labels_are_the_callers(tmp_path):
+    """The body model reads no dataset's naming: labels are attached as given (Bandai's: inertia.datasets.bandai)."""
+    p = _write(tmp_path, THREE_CH.replace(" nan ", " 0 "), "dataset-1_walk_normal_001.bvh")
+    p.with_suffix(".json").write_text(json.dumps({"content": 1, "style": 1}))
+    assert Motion.from_bvh(p).labels == {}
+    assert Motion.from_bvh(p, labels={"task": "walk"}).labels == {"task": "walk"}
 
 
 def test_nan_position_channel_is_not_filled(tmp_path):

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from inertia.body.bvh_writer import write_bvh
+from inertia.body.bvh_motion import write_bvh
 from inertia.body.motion import example_motion
 from inertia.body.plot import animate, plot_pose, render_demo, save_figure
 from inertia.core import atomic

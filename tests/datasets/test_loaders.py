@@ -111,9 +111,11 @@ def test_bandai_uses_motion_from_bvh_and_adds_labels(tmp_path, monkeypatch):
         source: str
         labels: dict = field(default_factory=dict)
 
+        metadata: dict = field(default_factory=dict)
+
         @classmethod
-        def from_bvh(cls, path):
-            return cls(str(path), {"style": "from-body-model"})
+        def from_bvh(cls, path, *, scale, labels):  # labels: what the dataset's names say (datasets.bandai)
+            return cls(str(path), {**labels, "style": "from-body-model"})
 
     fake_module(monkeypatch, "inertia.body.motion", Motion=FakeMotion)
     monkeypatch.setitem(sys.modules, "inertia.body", types.ModuleType("inertia.body"))
@@ -122,7 +124,7 @@ def test_bandai_uses_motion_from_bvh_and_adds_labels(tmp_path, monkeypatch):
                                                               "dataset-2_walk-turn-left_not-confident_003.bvh"]
     m = motions[1]
     assert m.labels["content"] == "walk-turn-left" and m.labels["take"] == 3 and m.labels["part"] == 2
-    assert m.labels["style"] == "from-body-model"  # the body model's labels are never overridden
+    assert m.labels["style"] == "from-body-model"  # what the reader gave is never overridden by the item's facts
     assert m.labels["content_id"] == 1 and m.labels["style_id"] == 6
     assert len(list(loaders.iter_bandai(tmp_path, part=1))) == 1
     assert bvh_frame_count(data / "dataset-2_walk-turn-left_not-confident_003.bvh") == 7

@@ -1,4 +1,3 @@
-import hashlib
 import warnings
 from pathlib import Path
 
@@ -7,14 +6,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from inertia.core.errors import DatasetError, FileFormatError, InertiaWarning
+from inertia.core.errors import FileFormatError, InertiaWarning
 from inertia.io.opportunity import (
     can_read,
     read_opportunity_column_names,
     read_opportunity_dat,
     read_opportunity_label_legend,
-    read_opportunity_lfs_pointers,
-    verify_opportunity_dat,
 )
 from tests.conftest import dataset_dir
 from tests.io import FUZZ_SETTINGS, corruption, read_or_refuse
@@ -206,36 +203,6 @@ def test_label_legend(tmp_path):
         read_opportunity_label_legend(p)
 
 
-def test_verify_against_pointers(opp, tmp_path):
-    dat, _ = opp
-    sha = hashlib.sha256(dat.read_bytes()).hexdigest()
-    ptr = tmp_path / "dat_lfs_pointers.txt"
-    ptr.write_text(f"# header\n# path oid_sha256 size_bytes\n{dat.name} {sha} {dat.stat().st_size}\n"
-                   f"S1-ADL1.dat {'0' * 64} 10\n")
-    assert read_opportunity_lfs_pointers(ptr)[dat.name] == (sha, dat.stat().st_size)
-    check = verify_opportunity_dat(dat, ptr)
-    assert check.ok and check.to_dict()["ok"]
-    dat.write_bytes(dat.read_bytes()[:-1] + b" ")  # same size, other content
-    with pytest.raises(DatasetError, match="sha256"):
-        verify_opportunity_dat(dat, ptr)
-    assert not verify_opportunity_dat(dat, ptr, strict=False).ok
-    other = tmp_path / "S1-ADL1.dat"
-    other.write_text("x")
-    with pytest.raises(DatasetError, match="size"):
-        verify_opportunity_dat(other, ptr)
-    with pytest.raises(DatasetError, match="not listed"):
-        verify_opportunity_dat(tmp_path / "S9-ADL9.dat", ptr)
-    table = read_opportunity_lfs_pointers(ptr)  # a parsed table serves as well as the file
-    size_only = verify_opportunity_dat(dat, table, checksum=False)
-    assert size_only.ok and not size_only.hashed and size_only.sha256 == ""
-    assert verify_opportunity_dat(dat, table, sha256=sha).ok  # a known digest is used instead of hashing
-    assert not verify_opportunity_dat(dat, table, strict=False, sha256="0" * 64).ok
-    ptr.write_text("S1-ADL1.dat abc 10\n")
-    with pytest.raises(FileFormatError, match="sha256") as ei:
-        read_opportunity_lfs_pointers(ptr)
-    assert ei.value.line == 1
-
-
 def test_can_read(opp, tmp_path):
     dat, _ = opp
     assert can_read(dat)
@@ -280,8 +247,6 @@ def test_real_column_names_and_legend():
     assert {k: len(v) for k, v in legend.items()} == {
         "Locomotion": 4, "HL_Activity": 5, "LL_Left_Arm": 13, "LL_Left_Arm_Object": 23, "LL_Right_Arm": 13,
         "LL_Right_Arm_Object": 23, "ML_Both_Arms": 17}
-    pointers = read_opportunity_lfs_pointers(meta / "dat_lfs_pointers.txt")
-    assert len(pointers) == 24 and pointers["S1-ADL1.dat"][1] == 51803164
 
 
 @pytest.mark.realdata
@@ -309,12 +274,11 @@ def test_real_layout_synthetic_dat(tmp_path):
 
 @pytest.mark.realdata
 def test_real_dat_files_if_present():
-    """Verify any real .dat a user brought next to the metadata (none in this copy)."""
+    """Read any real .dat a user brought next to the metadata (none in this copy; verified in tests/datasets)."""
     root = dataset_dir("opportunity")
     dats = sorted(root.rglob("S*-*.dat"))
     if not dats:
         pytest.skip("no OPPORTUNITY .dat files in the data home (metadata-only copy)")
     for f in dats[:2]:
-        assert verify_opportunity_dat(f, root / "meta" / "dat_lfs_pointers.txt").ok
         s = _read(f, column_names=root / "meta" / "column_names.txt")
         assert s.n > 1000

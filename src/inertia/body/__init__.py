@@ -11,6 +11,7 @@ Quick start::
     ps = m.pose_shape("pelvis") # eq. 5.8: pelvis absolute + 21 relative orientations
 """
 
+from inertia.body.bvh_motion import bvh_text, write_bvh
 from inertia.body.kinematics import (
     PoseShape,
     forward_kinematics,
@@ -20,13 +21,9 @@ from inertia.body.kinematics import (
     pose_positions,
     split_pose,
 )
-from inertia.body.motion import Motion, example_motion, parse_bandai_name, read_bvh_streams
+from inertia.body.motion import Motion, example_motion, read_bvh_streams
 from inertia.body.naming import BODY_SEGMENTS, SensorSite, body_model_map, match_joint, sensor_sites
 from inertia.body.skeleton import Skeleton
-from inertia.io.open import register_reader
-
-# `open_recording("x.bvh")` / `inertia info x.bvh` give {"motion": <segment>.quat/.pos stream} once body is imported
-register_reader(".bvh", read_bvh_streams)
 
 __all__ = [
     "BODY_SEGMENTS",
@@ -35,15 +32,16 @@ __all__ = [
     "SensorSite",
     "Skeleton",
     "body_model_map",
+    "bvh_text",
     "example_motion",
     "forward_kinematics",
     "global_to_local",
     "join_pose",
     "local_to_global",
     "match_joint",
-    "parse_bandai_name",
     "read_bvh_streams",
     "pose_positions",
     "sensor_sites",
     "split_pose",
+    "write_bvh",
 ]

@@ -1,29 +1,15 @@
-"""Motion: per-frame segment orientations and positions of one skeleton (m, world Z up), with labels.
+"""Motion: per-frame segment orientations and positions of one skeleton (m, world Z up), with labels; its ``.npz``
+persistence (:meth:`Motion.save`/:meth:`Motion.load`) and its view as a stream (:meth:`Motion.to_stream`).
 
-:meth:`Motion.from_bvh` is the one place BVH numbers become SI and Z up:
-
-- lengths: centimetres -> metres (``scale=0.01``, the Bandai-Namco unit; pass another for other rigs);
-- axes: the BVH world is Y up; the project's is Z up: a rotation of +90 deg about x, ``(x, y, z) -> (x, -z, y)``
-  (``C``). Positions map as ``p' = C p``; orientations as ``q' = C ⊗ q ⊗ C⁻¹``, i.e. each segment frame is the
-  BVH joint frame re-expressed with the same change of axes, so the BVH rest pose (all channels 0) is still the
-  identity and bone directions keep their local coordinates (a bone along local +x in the file stays along +x);
-- rotation channels compose in the file's channel order, intrinsic (``Zrotation Xrotation Yrotation`` ->
-  ``R = Rz·Rx·Ry``), see :func:`inertia.body.kinematics.euler_to_quat`;
-- joints with position channels (all 22 Bandai joints; the root of ordinary BVH) take their per-frame local
-  translation from them (kept in :attr:`Motion.translations`); the others use their ``OFFSET``.
-
-Bad input, documented fallbacks: a leaf joint without ``End Site`` gets a NaN end point (listed in
-``metadata["quirks"]``, no made-up length); zero-length bones are kept (FK stays exact) and listed;
-frames with NaN channel values give NaN orientations/positions from the affected joint down the tree, with an
-:class:`~inertia.core.errors.InertiaWarning` counting them.
+BVH in and out (:meth:`Motion.from_bvh`, :meth:`Motion.from_bvh_data`, :meth:`Motion.to_bvh`) are the methods of
+:class:`inertia.body.bvh_motion.BvhIO`, where the conversions (cm -> m, Y up -> Z up, Euler channels ->
+quaternions, and back) and their documented fallbacks are written once.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import re
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from os import PathLike
@@ -34,76 +20,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.body import kinematics as kin
-from inertia.body.naming import body_model_map
-from inertia.body.skeleton import Y_UP_TO_Z_UP, Skeleton
+from inertia.body.bvh_motion import BvhIO
+from inertia.body.skeleton import Skeleton
 from inertia.core import rotations as rot
 from inertia.core.atomic import atomic_write, check_writable
-from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.npzsafe import Member, NpzArchive, open_npz
 from inertia.core.stream import Channel, SensorStream
-from inertia.io.bvh import BvhData, read_bvh
 
-__all__ = ["Motion", "example_motion", "parse_bandai_name", "read_bvh_streams"]
-
-_BANDAI_NAME = re.compile(r"(dataset-\d+)_([^_]+)_([^_]+)_(\d+)")
-
-
-def parse_bandai_name(stem: str) -> dict[str, Any]:
-    """Labels from a Bandai-Namco file name ``dataset-N_{content}_{style}_{take}``; ``{}`` if it does not match.
-
-    Returns ``dataset`` ("dataset-1"), ``content`` (= ``task``, e.g. "walk-back"), ``style``, ``take`` (int)."""
-    m = _BANDAI_NAME.fullmatch(stem)
-    if not m:
-        return {}
-    return {"dataset": m.group(1), "content": m.group(2), "task": m.group(2), "style": m.group(3),
-            "take": int(m.group(4))}
-
-
-def _read_label_list(path: Path, prefix: str) -> list[str] | None:
-    if not path.is_file():
-        return None
-    out = []
-    for line in path.read_text().splitlines():
-        s = line.strip()
-        if s:
-            out.append(s[len(prefix) + 1 :] if s.startswith(prefix + "_") else s)
-    return out
-
-
-def _labels_for(path: Path, quirks: list[str]) -> dict[str, Any]:
-    labels = parse_bandai_name(path.stem)
-    js = path.with_suffix(".json")
-    if js.is_file():
-        try:
-            raw = json.loads(js.read_text())
-        except (OSError, ValueError) as exc:
-            quirks.append(f"label file {js.name} unreadable ({exc}); labels from the file name only")
-            raw = None
-        if isinstance(raw, dict):
-            prefix = labels.get("dataset", "")
-            for key in ("content", "style"):
-                if key not in raw:
-                    continue
-                val = raw[key]
-                if isinstance(val, int):
-                    labels[f"{key}_id"] = val
-                    names = _read_label_list(path.parent.parent / "cfg" / f"{key}_label.txt", prefix)
-                    if names is not None and 0 <= val < len(names):
-                        name = names[val]
-                        if key in labels and labels[key] != name:
-                            msg = (f"{js.name}: {key} id {val} is {name!r} in cfg/{key}_label.txt but the file "
-                                   f"name says {labels[key]!r}; kept the JSON's")
-                            warnings.warn(msg, InertiaWarning, stacklevel=4)
-                            quirks.append(msg)
-                        labels[key] = name
-                        if key == "content":
-                            labels["task"] = name
-                else:
-                    labels[key] = val
-            for k, v in raw.items():
-                labels.setdefault(k, v)
-    return labels
-
+__all__ = ["Motion", "example_motion", "read_bvh_streams"]
 
 _MOTION_FORMAT = "inertia.Motion"
 _MOTION_VERSION = 1
@@ -178,8 +103,8 @@ def _members(path: Path, z: NpzArchive, head: Mapping[str, Any], n_frames: int, 
 
 
 @dataclass(frozen=True, eq=False)
-class Motion:
-    """A motion of one skeleton.
+class Motion(BvhIO):
+    """A motion of one skeleton (read from and written to BVH through :class:`~inertia.body.bvh_motion.BvhIO`).
 
     Attributes
     ----------
@@ -291,106 +216,7 @@ class Motion:
         """``(n_frames, n_segments, 4)`` joint rotations relative to the parent segment (root: to the world)."""
         return kin.global_to_local(self.skeleton, self.orientations)
 
-    # --- io ---
-    @classmethod
-    def from_bvh(cls, path: str | PathLike[str], *, scale: float = 0.01, labels: bool = True) -> Motion:
-        """Read a BVH file (see the module docstring for the conversions and fallbacks).
-
-        ``scale`` converts the file's length unit to m (0.01 for centimetres). ``labels``: read the JSON beside
-        the file (Bandai ``{"content": id, "style": id}`` resolved through ``../cfg/*_label.txt``) and parse the
-        name ``dataset-N_{content}_{style}_{take}``."""
-        path = Path(path)
-        data = read_bvh(path)
-        label_quirks: list[str] = []
-        m = cls.from_bvh_data(data, scale=scale, labels=_labels_for(path, label_quirks) if labels else {})
-        m.metadata["quirks"].extend(label_quirks)
-        return m
-
-    @classmethod
-    def from_bvh_data(cls, data: BvhData, *, scale: float = 0.01, labels: Mapping[str, Any] | None = None
-                      ) -> Motion:
-        """Build from an already parsed :class:`~inertia.io.bvh.BvhData`."""
-        quirks: list[str] = []
-        n_f, n_j = data.n_frames, data.n_joints
-        src = data.metadata.get("source")
-        for j in np.flatnonzero(~np.all(np.isfinite(data.offsets), axis=1))[:1]:
-            raise FileFormatError(src, f"OFFSET of joint {data.joints[j]} is not finite: {data.offsets[j]}",
-                                  field=f"{data.joints[j]}.OFFSET")
-        for j, e in data.end_sites.items():
-            if not np.all(np.isfinite(e)):
-                raise FileFormatError(src, f"End Site OFFSET of joint {data.joints[j]} is not finite: {e}",
-                                      field=f"{data.joints[j]}/End Site.OFFSET")
-        starts = data.channel_start
-        local_bvh = rot.identity((n_f, n_j))
-        trans_bvh = np.broadcast_to(data.offsets, (n_f, n_j, 3)).copy()
-        has_pos = np.zeros(n_j, dtype=bool)
-        groups: dict[str, list[tuple[int, list[int]]]] = {}
-        for j, chans in enumerate(data.channels):
-            rcols, order = [], ""
-            for k, c in enumerate(chans):
-                col = int(starts[j]) + k
-                if c.endswith("rotation"):
-                    rcols.append(col)
-                    order += c[0].lower()
-                else:
-                    trans_bvh[:, j, "XYZ".index(c[0])] = data.frames[:, col]
-                    has_pos[j] = True
-            if order:
-                groups.setdefault(order, []).append((j, rcols))
-        for order, members in groups.items():
-            js = [m[0] for m in members]
-            cols = np.array([m[1] for m in members])  # (k, len(order))
-            local_bvh[:, js] = kin.euler_to_quat(data.frames[:, cols], order)
-        c = kin.Y_UP_TO_Z_UP_QUAT
-        local = rot.multiply(rot.multiply(c, local_bvh), rot.inverse(c))
-        trans = trans_bvh @ Y_UP_TO_Z_UP.T * scale
-
-        aliases: dict[str, str] = {}
-        try:
-            aliases = body_model_map(data.joints, required=(), parents=data.parents)
-        except ValidationError:  # pragma: no cover - required=() never raises
-            aliases = {}
-        has_child = np.zeros(n_j, dtype=bool)
-        has_child[data.parents[1:]] = True
-        leaves = [int(i) for i in np.flatnonzero(~has_child)]
-        missing_end = [data.joints[i] for i in leaves if i not in data.end_sites]
-        if missing_end:
-            quirks.append(f"leaf joint(s) without End Site {missing_end}: their segment end point is NaN "
-                          "(unknown), not invented")
-        skel = Skeleton.from_bvh_hierarchy(
-            data.joints, data.parents, data.offsets, data.end_sites, bvh_channels=data.channels,
-            aliases=aliases, scale=scale, metadata={"source": data.metadata.get("source")})
-        zero = skel.zero_length()
-        if zero:
-            quirks.append(f"zero-length bone(s) into {list(zero)} (origin coincides with the parent's); kept")
-        zero_end = [skel.names[i] for i in leaves
-                    if np.all(np.isfinite(skel.end_offsets[i])) and np.linalg.norm(skel.end_offsets[i]) < 1e-12]
-        if zero_end:
-            quirks.append(f"End Site offset 0 for {zero_end}: those segments have zero length")
-
-        bad = ~np.all(np.isfinite(data.frames), axis=1)
-        if bad.any():
-            msg = (f"{data.metadata.get('source')}: {int(bad.sum())} of {n_f} frames hold NaN/inf channel values; "
-                   "their orientations/positions are NaN from the affected joint down the tree")
-            warnings.warn(msg, InertiaWarning, stacklevel=3)
-            quirks.append(msg)
-
-        glob = kin.local_to_global(skel, local)
-        root_pos = trans[:, 0]
-        nonroot_pos = bool(has_pos[1:].any())
-        positions = kin.forward_kinematics(skel, glob, root_pos, translations=trans if nonroot_pos else None)
-        rate = 1.0 / data.frame_time
-        if abs(rate - round(rate)) < 1e-4 * rate:
-            if rate != round(rate):
-                quirks.append(f"Frame Time {data.frame_time} is a rounded 1/{round(rate)}: rate set to "
-                              f"{round(rate)} Hz")
-            rate = float(round(rate))
-        meta = {"source": data.metadata.get("source"), "format": "bvh", "scale_to_m": scale,
-                "frame_time": data.frame_time, "quirks": quirks,
-                "position_channels": [data.joints[i] for i in np.flatnonzero(has_pos)]}
-        return cls(skel, rate, glob, positions, None, data.metadata.get("source"), dict(labels or {}),
-                   trans if nonroot_pos else None, meta)
-
+    # --- io (BVH: inertia.body.bvh_motion.BvhIO) ---
     def to_stream(self) -> SensorStream:
         """The motion as a :class:`~inertia.core.stream.SensorStream`: per segment ``"<segment>.quat"`` (kind quat,
         frame world, segment-to-world) and ``"<segment>.pos"`` (kind pos, m, world Z up); labels and source in
@@ -475,16 +301,10 @@ class Motion:
         except ValidationError as exc:  # pragma: no cover - every shape was checked above
             raise FileFormatError(path, f"inconsistent motion file: {exc}", field="header") from None
 
-    def to_bvh(self, path: str | PathLike[str], **kwargs: Any) -> Path:
-        """Write this motion as BVH (see :func:`inertia.body.bvh_writer.write_bvh`)."""
-        from inertia.body.bvh_writer import write_bvh
-
-        return write_bvh(self, path, **kwargs)
-
 
 def read_bvh_streams(path: str | PathLike[str]) -> dict[str, SensorStream]:
-    """``{"motion": stream}`` for a BVH file, for ``inertia.io.open.register_reader(".bvh", read_bvh_streams)``
-    (so ``inertia info FILE.bvh`` works); see :meth:`Motion.to_stream`."""
+    """``{"motion": stream}`` for a BVH file through the body model: segment orientations and joint positions (m,
+    Z up), see :meth:`Motion.to_stream`. (``inertia.io.open.open_recording`` gives the file's own channels.)"""
     return {"motion": Motion.from_bvh(path).to_stream()}
 
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from inertia.datasets.bandai import parse_bandai_name
+
 __all__ = ["BOUNDS", "Bounds", "Item", "bounds", "bvh_frame_count", "count_items", "count_lines", "list_items"]
 
 
@@ -71,17 +73,15 @@ def _sorted_files(root: Path, pattern: str) -> list[Path]:
 
 # ---------------------------------------------------------------------------------------------------- bandai
 BANDAI_PARTS = ("Bandai-Namco-Research-Motiondataset-1", "Bandai-Namco-Research-Motiondataset-2")
-_BANDAI = re.compile(r"^dataset-(\d)_(.+?)_(.+?)_(\d+)\.bvh$")
 
 
 def _bandai(root: Path) -> list[Item]:
     items = []
     for part_dir in BANDAI_PARTS:
         for p in _sorted_files(root / part_dir / "data", "*.bvh"):
-            m = _BANDAI.match(p.name)
+            name = parse_bandai_name(p.stem)
             facts: dict[str, Any] = {"part": int(part_dir[-1])}
-            if m:
-                facts.update(content=m.group(2), style=m.group(3), take=int(m.group(4)))
+            facts.update({k: name[k] for k in ("content", "style", "take") if k in name})
             label = p.with_suffix(".json")
             paths = (p, label) if label.is_file() else (p,)
             items.append(Item("bandai-namco-motion", f"{part_dir[-1]}/{p.stem}", paths, facts))

@@ -13,7 +13,6 @@ Filters: ``iter_dataset(name, **facts)`` keeps the items whose ``facts`` match, 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Collection, Iterator
 from functools import lru_cache
 from os import PathLike
@@ -59,24 +58,13 @@ def items(name: str, home: Home = None, **facts: Any) -> list[Item]:
 
 # ---------------------------------------------------------------------------------------------------- per dataset
 def _load_bandai(item: Item) -> Any:
-    from inertia.body.motion import Motion
+    from inertia.datasets.bandai import read_bandai_motion
 
-    motion = Motion.from_bvh(item.path)
-    labels = getattr(motion, "labels", None)
-    if isinstance(labels, dict):  # add what the path and the label JSON say, never overriding the body model's
-        for k in ("part", "content", "style", "take"):
-            if k in item.facts:
-                labels.setdefault(k, item.facts[k])
-        if len(item.paths) > 1:
-            try:
-                ids = json.loads(item.paths[1].read_text(encoding="utf-8"))
-            except (OSError, ValueError) as exc:
-                raise DatasetError(f"{item.paths[1]}: label file is not JSON ({exc})") from exc
-            if isinstance(ids, dict):
-                for k in ("content", "style"):
-                    if k in ids:
-                        labels.setdefault(f"{k}_id", ids[k])
-        labels.setdefault("dataset", "bandai-namco-motion")
+    motion = read_bandai_motion(item.path)
+    for k in ("part", "content", "style", "take"):  # the item's place, never overriding what the files say
+        if k in item.facts:
+            motion.labels.setdefault(k, item.facts[k])
+    motion.labels.setdefault("dataset", "bandai-namco-motion")
     return motion
 
 
@@ -187,10 +175,11 @@ def iter_dataset(name: str, home: Home = None, **facts: Any) -> Iterator[Any]:
 
 
 def iter_bandai(home: Home = None, part: int | Collection[int] | None = None, **facts: Any) -> Iterator[Any]:
-    """Bandai-Namco motions as :class:`inertia.body.motion.Motion` (``Motion.from_bvh``; 30 fps, m, Z up).
+    """Bandai-Namco motions as :class:`inertia.body.motion.Motion` (:func:`inertia.datasets.bandai.read_bandai_motion`;
+    30 fps, m, Z up).
 
-    ``motion.labels`` gains ``part``, ``content``, ``style``, ``take`` (from the file name) and ``content_id``,
-    ``style_id`` (from the label JSON) where the body model did not set them.
+    ``motion.labels``: ``dataset``, ``content``, ``task``, ``style``, ``take`` (the file name), ``content_id``,
+    ``style_id`` and their names (the label JSON and ``cfg/*_label.txt``), and ``part`` (the folder).
     """
     return iter_dataset("bandai-namco-motion", home, part=part, **facts)
 

@@ -16,6 +16,7 @@ For each dataset it checks
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -24,23 +25,27 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from inertia.core.errors import DatasetError, FileFormatError
 from inertia.datasets.home import data_home
 from inertia.datasets.layout import count_items, list_items, opportunity_dat_files
-from inertia.datasets.manifest import ManifestCheck, check_manifest
+from inertia.datasets.manifest import ManifestCheck, check_manifest, sha256_file
 from inertia.datasets.registry import REGISTRY, DatasetSpec, get
+from inertia.io._text import read_text
 
-__all__ = ["DatasetReport", "UserFileCheck", "VerifyReport", "laid_out_from", "read_dat_pointers", "verify",
-           "verify_dataset"]
+__all__ = ["DatasetReport", "UserFileCheck", "VerifyReport", "check_dat_file", "laid_out_from", "read_dat_pointers",
+           "verify", "verify_dataset", "verify_opportunity_dat"]
 
 POINTERS = "meta/dat_lfs_pointers.txt"
 
 
 @dataclass
 class UserFileCheck:
-    """A file the user brought (an OPPORTUNITY ``.dat``) checked against its published size and sha256.
+    """A file the user brought (an OPPORTUNITY ``.dat``) checked against its published size and sha256
+    (:func:`check_dat_file`).
 
     ``status``: ``"ok"``, ``"size-mismatch"``, ``"sha256-mismatch"``, ``"unknown"`` (not one of the listed
-    files) or ``"size-ok"`` (size matches; contents not hashed because ``checksums=False``).
+    files) or ``"size-ok"`` (size matches; contents not hashed because ``checksums=False``). ``sha256`` is None
+    when the contents were not hashed.
     """
 
     path: str
@@ -53,6 +58,11 @@ class UserFileCheck:
     @property
     def ok(self) -> bool:
         return self.status in ("ok", "size-ok")
+
+    @property
+    def hashed(self) -> bool:
+        """Whether the contents were compared (not for a wrong size, an unknown file or ``checksums=False``)."""
+        return self.status in ("ok", "sha256-mismatch")
 
 
 @dataclass
@@ -126,14 +136,71 @@ class VerifyReport:
 
 
 def read_dat_pointers(path: str | PathLike[str]) -> dict[str, tuple[str, int]]:
-    """``{file name: (sha256, size)}`` from ``dat_lfs_pointers.txt`` (lines ``name sha256 size``; ``#`` comments).
+    """``{file name: (sha256, size in bytes)}`` from OPPORTUNITY's ``dat_lfs_pointers.txt`` (lines
+    ``<name> <sha256> <size>``; ``#`` comments). A malformed line raises
+    :class:`~inertia.core.errors.FileFormatError` naming the file, the line and the field."""
+    p = Path(path)
+    out: dict[str, tuple[str, int]] = {}
+    for lineno, raw in enumerate(read_text(p, encoding="latin-1").split("\n"), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = line.split()
+        if len(parts) != 3:
+            raise FileFormatError(p, f"expected '<name> <sha256> <size>', found {len(parts)} fields", line=lineno)
+        name, sha, size = parts
+        if not re.fullmatch(r"[0-9a-fA-F]{64}", sha):
+            raise FileFormatError(p, f"expected a 64-digit hex sha256, found {sha[:70]!r}", line=lineno,
+                                  field="oid_sha256")
+        if not size.isdigit():
+            raise FileFormatError(p, f"expected a byte count, found {size!r}", line=lineno, field="size_bytes")
+        out[name] = (sha.lower(), int(size))
+    return out
 
-    The OPPORTUNITY reader's parser (:func:`inertia.io.opportunity.read_opportunity_lfs_pointers`); a malformed
-    line raises :class:`~inertia.core.errors.FileFormatError` naming the file and line.
-    """
-    from inertia.io.opportunity import read_opportunity_lfs_pointers  # readers load lazily (see loaders)
 
-    return read_opportunity_lfs_pointers(path)
+def check_dat_file(path: str | PathLike[str], pointers: Mapping[str, tuple[str, int]], *, name: str | None = None,
+                   checksum: bool = True, sha256: str | None = None) -> UserFileCheck:
+    """Check one ``.dat`` file against ``pointers`` (``{file name: (sha256, size)}``, :func:`read_dat_pointers`).
+
+    The size is compared first, so a wrong-size file is never hashed; ``checksum=False`` compares the size only;
+    ``sha256`` (a digest already computed, e.g. by the manifest check) is used instead of hashing. ``name`` is
+    the path the report shows (default: ``path``)."""
+    p = Path(path)
+    shown = name if name is not None else str(p)
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise DatasetError(f"{p}: cannot be read ({exc.strerror or exc})") from None
+    if p.name not in pointers:
+        return UserFileCheck(shown, "unknown", size)
+    exp_sha, exp_size = pointers[p.name]
+    if size != exp_size:
+        return UserFileCheck(shown, "size-mismatch", size, exp_size, None, exp_sha)
+    if not checksum:
+        return UserFileCheck(shown, "size-ok", size, exp_size, None, exp_sha)
+    sha = (sha256 or sha256_file(p)).lower()
+    return UserFileCheck(shown, "ok" if sha == exp_sha else "sha256-mismatch", size, exp_size, sha, exp_sha)
+
+
+def verify_opportunity_dat(path: str | PathLike[str],
+                           pointers: str | PathLike[str] | Mapping[str, tuple[str, int]], *, strict: bool = True,
+                           checksum: bool = True, sha256: str | None = None) -> UserFileCheck:
+    """:func:`check_dat_file` against ``dat_lfs_pointers.txt`` (its path, or its table already parsed).
+
+    With ``strict`` (default) a file not listed or not matching raises :class:`~inertia.core.errors.DatasetError`
+    saying what differs."""
+    if isinstance(pointers, Mapping):
+        table, where = pointers, "the pointer table"
+    else:
+        table, where = read_dat_pointers(pointers), str(pointers)
+    check = check_dat_file(path, table, checksum=checksum, sha256=sha256)
+    if strict and check.status == "unknown":
+        raise DatasetError(f"{Path(path).name} is not listed in {where} (known: {', '.join(sorted(table))})")
+    if strict and not check.ok:
+        what = (f"size {check.size} bytes, expected {check.expected_size}" if check.status == "size-mismatch"
+                else f"sha256 {check.sha256}, expected {check.expected_sha256}")
+        raise DatasetError(f"{path}: does not match {where}: {what}")
+    return check
 
 
 def laid_out_from(root: Path) -> str | None:
@@ -155,8 +222,6 @@ def laid_out_from(root: Path) -> str | None:
 
 def _check_user_files(spec: DatasetSpec, root: Path, checksums: bool, known: Mapping[str, str],
                       report: DatasetReport) -> None:
-    from inertia.io.opportunity import verify_opportunity_dat
-
     pointers_file = root / POINTERS
     if pointers_file.is_file():
         pointers = read_dat_pointers(pointers_file)
@@ -165,14 +230,7 @@ def _check_user_files(spec: DatasetSpec, root: Path, checksums: bool, known: Map
         report.notes.append(f"{POINTERS} absent: .dat files checked against the registry's copy of that table")
     for p in opportunity_dat_files(root):
         rel = p.relative_to(root).as_posix()
-        if p.name not in pointers:
-            report.user_files.append(UserFileCheck(rel, "unknown", p.stat().st_size))
-            continue
-        c = verify_opportunity_dat(p, pointers, strict=False, checksum=checksums, sha256=known.get(rel))
-        status = ("size-mismatch" if c.size != c.expected_size else "size-ok" if not c.hashed
-                  else "ok" if c.ok else "sha256-mismatch")
-        report.user_files.append(UserFileCheck(rel, status, c.size, c.expected_size, c.sha256 or None,
-                                               c.expected_sha256))
+        report.user_files.append(check_dat_file(p, pointers, name=rel, checksum=checksums, sha256=known.get(rel)))
     bad = [u for u in report.user_files if not u.ok]
     if bad:
         report.problems.append(f"{len(bad)} .dat file(s) do not match {POINTERS}: "

@@ -1,8 +1,10 @@
 """BVH (Biovision Hierarchy) reader: the joint hierarchy and the raw channel matrix, exactly as in the file.
 
-This module parses; it converts nothing. Offsets stay in the file's unit (centimetres for the Bandai-Namco data),
-axes stay the file's (Y up), angles stay degrees. :meth:`inertia.body.motion.Motion.from_bvh` converts once to the
-project's SI, Z-up world (``docs/conventions.md``).
+:func:`read_bvh` parses; it converts nothing. Offsets stay in the file's unit (centimetres for the Bandai-Namco
+data), axes stay the file's (Y up), angles stay degrees. :meth:`inertia.body.motion.Motion.from_bvh` converts once
+to the project's SI, Z-up world (``docs/conventions.md``). :meth:`BvhData.to_stream` is what
+``open_recording``/``inertia info`` give for a BVH file: the channel matrix as a stream, in SI (degrees -> rad,
+centimetres -> m) but in the file's axes and Euler angles, without the body model.
 
 Supported
 ---------
@@ -40,6 +42,7 @@ frame time.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from os import PathLike
@@ -51,10 +54,12 @@ from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.errors import FileFormatError
-from inertia.io._checks import check_rate
+from inertia.core.stream import Channel, SensorStream
+from inertia.io._checks import check_channels, check_rate
+from inertia.io._quirks import Quirks
 from inertia.io._sniff import head_bytes, read_bytes
 
-__all__ = ["CHANNEL_NAMES", "BvhData", "can_read", "parse_bvh", "read_bvh"]
+__all__ = ["CHANNEL_NAMES", "BvhData", "can_read", "frame_rate", "parse_bvh", "read_bvh"]
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 _CANON = {c.lower(): c for c in CHANNEL_NAMES}
@@ -119,6 +124,64 @@ class BvhData:
         i = self.joints.index(joint) if isinstance(joint, str) else int(joint)
         s = int(self.channel_start[i])
         return self.frames[:, s : s + len(self.channels[i])]
+
+    def to_stream(self) -> SensorStream:
+        """The channel matrix as a :class:`~inertia.core.stream.SensorStream` (what ``open_recording`` gives).
+
+        Per joint with rotation channels ``"<joint>.rot"`` (kind ``angle``, rad from the file's degrees; the
+        components are the axes in the file's channel order, intrinsic, e.g. ``("z", "x", "y")``: the joint's
+        rotation relative to its parent in the file's Y-up axes) and per joint with position channels
+        ``"<joint>.pos"`` (kind ``pos``, m from centimetres, the unit BVH files use and
+        :meth:`inertia.body.motion.Motion.from_bvh` assumes by default; in the parent's frame, the root's in the
+        file's Y-up world). Frame ``"world"`` for the root, ``"segment"`` (the parent's) for the others. Joint
+        names that cannot be channel names (``"mixamorig:Hips"``) have their other characters replaced by ``_``;
+        ``metadata["joints"]``/``["parents"]`` keep the hierarchy as in the file. The rate is :func:`frame_rate`'s;
+        NaN values are kept and counted in one quirk. For segment orientations and joint positions in the
+        project's Z-up world, read the file with ``Motion.from_bvh``.
+        """
+        src = self.metadata.get("source")
+        quirks = Quirks(src)
+        names = _channel_prefixes(self.joints)
+        starts = self.channel_start
+        chans: dict[str, Channel] = {}
+        for j, chs in enumerate(self.channels):
+            frame = "world" if j == 0 else "segment"
+            for tail, unit, kind in (("rotation", "deg", "angle"), ("position", "cm", "pos")):
+                cols = [int(starts[j]) + k for k, c in enumerate(chs) if c.endswith(tail)]
+                if cols:
+                    comps = tuple(chs[k - int(starts[j])][0].lower() for k in cols)
+                    chans[f"{names[j]}.{tail[:3]}"] = Channel(self.frames[:, cols], unit, frame, comps, kind)
+        check_channels(src, chans, missing=True, quirks=quirks)
+        rate, note = frame_rate(self.frame_time)
+        if note:
+            quirks.note(note, warn=False)
+        meta = {**self.metadata, "joints": list(self.joints), "parents": self.parents.tolist(),
+                "frame_time": self.frame_time, "length_unit_assumed": "cm", "axes": "the file's (Y up)",
+                "quirks": quirks.as_metadata()}
+        return SensorStream.regular(rate, {k: ch.to_si() for k, ch in chans.items()}, metadata=meta)
+
+
+def _channel_prefixes(joints: tuple[str, ...]) -> list[str]:
+    """Each joint's name as a channel prefix (letters, digits, ``_``, ``-``), distinct."""
+    out: list[str] = []
+    seen: set[str] = set()
+    for i, name in enumerate(joints):
+        base = re.sub(r"[^A-Za-z0-9_\-]", "_", name) or "joint"
+        pre = base if base not in seen else f"{base}_{i}"
+        seen.add(pre)
+        out.append(pre)
+    return out
+
+
+def frame_rate(frame_time: float) -> tuple[float, str | None]:
+    """``(rate in Hz, note)`` for a ``Frame Time`` of ``frame_time`` s: ``1 / frame_time``, or the whole number it
+    rounds to when the file wrote a rounded ``1/N`` (``0.0333333`` -> 30 Hz; then ``note`` says so, else None)."""
+    rate = 1.0 / frame_time
+    whole = round(rate)
+    if abs(rate - whole) >= 1e-4 * rate:
+        return rate, None
+    note = None if rate == whole else f"Frame Time {frame_time} is a rounded 1/{whole}: rate set to {whole} Hz"
+    return float(whole), note
 
 
 def can_read(path: Path) -> bool:

@@ -2,7 +2,11 @@
 
 ``open_recording(path)`` returns named streams; ``describe_file(path)`` the JSON summary behind
 ``inertia info FILE`` (also for files that are not time series, such as UJIIndoorLoc fingerprints).
-Readers of higher floors (the body model's BVH motion) register themselves with :func:`register_reader`.
+
+The table of formats is complete when this module is imported: :data:`FORMATS` (and the two native suffixes)
+name every reader, so a file reads the same whatever else was imported before. Every reader is one of
+:mod:`inertia.io`: a BVH file gives its channel matrix as a stream (:meth:`inertia.io.bvh.BvhData.to_stream`);
+the body model's motion of it is :meth:`inertia.body.motion.Motion.from_bvh` (``io`` does not import ``body``).
 """
 
 from __future__ import annotations
@@ -19,10 +23,7 @@ from inertia.core.recording import Recording
 from inertia.core.stream import SensorStream
 from inertia.io._sniff import head_bytes, require_regular_file
 
-__all__ = ["FORMATS", "describe_file", "detect_format", "open_recording", "register_reader"]
-
-# suffix -> reader returning {stream name: SensorStream}
-_READERS: dict[str, Callable[[Path], dict[str, SensorStream]]] = {}
+__all__ = ["FORMATS", "describe_file", "detect_format", "open_recording"]
 
 # (format name, module under inertia.io, reader function); tried in order with the module's can_read(path).
 # Specific formats first; the generic table reader is not here (it needs a column mapping).
@@ -35,22 +36,21 @@ FORMATS: list[tuple[str, str, str]] = [
     ("hapt", "hapt", "read_hapt_recording"),
     ("opportunity", "opportunity", "read_opportunity_dat"),
     ("ujiindoorloc", "ujiindoorloc", "read_ujiindoorloc"),
+    ("bvh", "bvh", "read_bvh"),
     ("c3d", "c3d", "read_c3d"),
     ("xdf", "xdf", "read_xdf"),
 ]
-
-
-def register_reader(suffix: str, reader: Callable[[Path], dict[str, SensorStream]]) -> None:
-    """Make ``open_recording`` read files ending in ``suffix`` (e.g. ``".bvh"``) with ``reader``."""
-    _READERS[suffix.lower()] = reader
 
 
 def _native(path: Path) -> dict[str, SensorStream]:
     return {"stream": SensorStream.load(path)}
 
 
-register_reader(".npz", _native)
-register_reader(".parquet", _native)
+# suffix -> (format name, reader): inertia's own stream files, read by their suffix before any can_read
+_BY_SUFFIX: dict[str, tuple[str, Callable[[Path], dict[str, SensorStream]]]] = {
+    ".npz": ("npz", _native),
+    ".parquet": ("parquet", _native),
+}
 
 
 def _mat_claim(path: Path, head: bytes) -> str | None:
@@ -72,6 +72,8 @@ def _name_claim(path: Path, head: bytes) -> str | None:
     name, suffix = path.name, path.suffix.lower()
     if suffix in (".xdf", ".xdfz") or head.startswith(b"XDF:"):
         return "xdf"
+    if suffix == ".bvh" or head.lstrip().upper().startswith(b"HIERARCHY"):
+        return "bvh"
     if suffix == ".c3d":
         return "c3d"
     if re.match(r"^s\d+\.txt$", name, re.IGNORECASE):
@@ -122,9 +124,9 @@ def detect_format(path: str | PathLike[str]) -> tuple[str, Callable[[Path], Any]
     require_regular_file(path)
     if path.stat().st_size == 0:
         raise FileFormatError(path, "empty file (0 bytes)")
-    for suffix in sorted(_READERS, key=len, reverse=True):
+    for suffix, (name, native) in _BY_SUFFIX.items():
         if path.name.lower().endswith(suffix):
-            return suffix.lstrip("."), _READERS[suffix]
+            return name, native
     for name, module, func in FORMATS:
         try:
             mod = importlib.import_module(f"inertia.io.{module}")
@@ -141,7 +143,7 @@ def detect_format(path: str | PathLike[str]) -> tuple[str, Callable[[Path], Any]
                                         f"installed (pip install 'inertia[{claim}]')") from None
         reader(path)  # a damaged file: the reader's own error says what is wrong and where
         return claim, reader
-    known = ", ".join(sorted(_READERS) + [n for n, _, _ in FORMATS])
+    known = ", ".join([*_BY_SUFFIX, *(n for n, _, _ in FORMATS)])
     raise FileFormatError(path, f"no reader recognises this file; known formats: {known} (generic CSV/Parquet "
                           "IMU tables: inertia.io.tabular.read_imu_table with a column mapping)")
 

@@ -30,10 +30,9 @@ track = the column name, label = the legend name).
 
 from __future__ import annotations
 
-import hashlib
 import re
-from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -41,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from inertia.core import units
-from inertia.core.errors import DatasetError, FileFormatError, UnitError, ValidationError
+from inertia.core.errors import FileFormatError, UnitError, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_channels
 from inertia.io._quirks import Quirks
@@ -51,13 +50,10 @@ __all__ = [
     "NOMINAL_RATE",
     "OpportunityColumn",
     "OpportunityColumns",
-    "OpportunityDatCheck",
     "can_read",
     "read_opportunity_column_names",
     "read_opportunity_dat",
     "read_opportunity_label_legend",
-    "read_opportunity_lfs_pointers",
-    "verify_opportunity_dat",
 ]
 
 NOMINAL_RATE = 30.0
@@ -428,99 +424,3 @@ def read_opportunity_dat(
         meta["subject"] = int(m.group(1))
         meta["run"] = m.group(2)
     return SensorStream(time, channels, rate=None, intervals=intervals, metadata=meta)
-
-
-# ---- verification against the Git LFS pointers ---------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class OpportunityDatCheck:
-    """Result of :func:`verify_opportunity_dat`. ``sha256`` is ``""`` when the file was not hashed (wrong size,
-    or ``checksum=False``); ``hashed`` says whether the contents were compared."""
-
-    name: str
-    size: int
-    expected_size: int
-    sha256: str
-    expected_sha256: str
-    metadata: dict[str, Any] = field(default_factory=dict)
-    hashed: bool = True
-
-    @property
-    def ok(self) -> bool:
-        return self.size == self.expected_size and (not self.hashed or self.sha256 == self.expected_sha256)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "size": self.size, "expected_size": self.expected_size, "sha256": self.sha256,
-                "expected_sha256": self.expected_sha256, "hashed": self.hashed, "ok": self.ok}
-
-
-def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def read_opportunity_lfs_pointers(path: str | PathLike[str]) -> dict[str, tuple[str, int]]:
-    """Parse ``dat_lfs_pointers.txt`` (``<name> <sha256> <size>`` per line, ``#`` comments):
-    ``{name: (sha256, size in bytes)}``."""
-    p = Path(path)
-    text = read_text(p, encoding="latin-1")
-    out: dict[str, tuple[str, int]] = {}
-    for lineno, raw in enumerate(text.split("\n"), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        parts = line.split()
-        if len(parts) != 3:
-            raise FileFormatError(p, f"expected '<name> <sha256> <size>', found {len(parts)} fields", line=lineno)
-        name, sha, size = parts
-        if not re.fullmatch(r"[0-9a-fA-F]{64}", sha):
-            raise FileFormatError(p, f"expected a 64-digit hex sha256, found {sha[:70]!r}", line=lineno,
-                                  field="oid_sha256")
-        if not size.isdigit():
-            raise FileFormatError(p, f"expected a byte count, found {size!r}", line=lineno, field="size_bytes")
-        out[name] = (sha.lower(), int(size))
-    return out
-
-
-def verify_opportunity_dat(
-    path: str | PathLike[str],
-    pointers_path: str | PathLike[str] | Mapping[str, tuple[str, int]],
-    *,
-    strict: bool = True,
-    checksum: bool = True,
-    sha256: str | None = None,
-) -> OpportunityDatCheck:
-    """Check a ``.dat`` file's size and sha256 against ``dat_lfs_pointers.txt``.
-
-    ``pointers_path`` is that file, or its table already parsed (``{name: (sha256, size)}``, as
-    :func:`read_opportunity_lfs_pointers` returns). Returns an :class:`OpportunityDatCheck`; with ``strict``
-    (default) a mismatch raises :class:`DatasetError`. A file whose name is not listed raises :class:`DatasetError`.
-    The size is compared first, so a wrong-size file is rejected without hashing it; ``checksum=False`` compares
-    the size only, and ``sha256`` (a digest already computed, e.g. by a manifest check) is used instead of hashing.
-    """
-    p = Path(path)
-    if isinstance(pointers_path, Mapping):
-        pointers, where = pointers_path, "the pointer table"
-    else:
-        pointers, where = read_opportunity_lfs_pointers(pointers_path), str(pointers_path)
-    if p.name not in pointers:
-        raise DatasetError(f"{p.name} is not listed in {where} (known: {', '.join(sorted(pointers))})")
-    exp_sha, exp_size = pointers[p.name]
-    try:
-        size = p.stat().st_size
-    except OSError as exc:
-        raise DatasetError(f"{p}: cannot be read ({exc.strerror or exc})") from None
-    sha = ""
-    hashed = checksum and size == exp_size
-    if hashed:
-        sha = sha256 or _sha256_file(p)
-    check = OpportunityDatCheck(p.name, size, exp_size, sha, exp_sha, {"source": str(p)}, hashed=hashed)
-    if strict and not check.ok:
-        what = f"size {size} bytes, expected {exp_size}" if size != exp_size else f"sha256 {sha}, expected {exp_sha}"
-        raise DatasetError(f"{p}: does not match dat_lfs_pointers.txt: {what}")
-    return check
-
