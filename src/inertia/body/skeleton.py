@@ -189,11 +189,13 @@ class Skeleton:
         return tuple(self.names[i] for i in range(1, self.n_segments) if self.lengths[i] < tol)
 
     def rest_positions(self) -> NDArray[np.float64]:
-        """Segment origins at rest (all orientations identity), root at its offset, m, ``(n_segments, 3)``."""
-        from inertia.body.kinematics import forward_kinematics
-        from inertia.core import rotations as rot
+        """Segment origins at rest (all orientations identity), root at its offset, m, ``(n_segments, 3)``.
 
-        return forward_kinematics(self, rot.identity((1, self.n_segments)), self.offsets[0])[0]
+        At rest g^FK is the sum of the offsets along the path from the root (parents precede their children)."""
+        pos = np.array(self.offsets, dtype=np.float64)
+        for i in range(1, self.n_segments):
+            pos[i] += pos[self.parents[i]]
+        return pos
 
     def with_aliases(self, aliases: Mapping[str, str]) -> Skeleton:
         return Skeleton(self.names, self.parents, self.offsets, self.end_offsets, aliases, self.bvh_channels,

@@ -119,21 +119,21 @@ def drop_repeated_times(
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
         i = int(bad[0])
-        raise FileFormatError(path, f"{context}time must be a finite number, got {t[i]} at {what} {i}",
+        raise FileFormatError(path, f"{context}time must be a finite number, got {float(t[i])} at {what} {i}",
                               line=line(i), field=field)
     d = np.diff(t)
     back = np.flatnonzero(d < 0)
     if back.size:
         i = int(back[0]) + 1
-        raise FileFormatError(path, f"{context}time goes back from {t[i - 1]!r} s to {t[i]!r} s at {what} {i} "
-                                    f"({what}s must be in time order){hint}", line=line(i), field=field)
+        raise FileFormatError(path, f"{context}time goes back from {float(t[i - 1])!r} s to {float(t[i])!r} s at "
+                                    f"{what} {i} ({what}s must be in time order){hint}", line=line(i), field=field)
     dup = (np.flatnonzero(d == 0) + 1).astype(np.intp)
     if not dup.size:
         return dup
     if refuse:
         i = int(dup[0])
-        raise FileFormatError(path, f"{context}time stamp {t[i]!r} s repeats the previous {what}'s", line=line(i),
-                              field=field)
+        raise FileFormatError(path, f"{context}time stamp {float(t[i])!r} s repeats the previous {what}'s",
+                              line=line(i), field=field)
     same = ""
     if rows is not None:
         r = np.asarray(rows)

@@ -284,12 +284,13 @@ def check_increasing(
         i = int(bad[0])
         line = first_line + i + 1
         if d[i] == 0:
-            reason = f"duplicate {what} {values[i + 1]!r} (same as line {line - 1}); expected strictly increasing"
+            reason = (f"duplicate {what} {float(values[i + 1])!r} (same as line {line - 1}); expected strictly "
+                      "increasing")
         elif np.isnan(d[i]):
             reason = f"{what} is NaN; expected a number"
             line = line - 1 if np.isnan(values[i]) else line
         else:
-            reason = (f"{what} goes back from {values[i]!r} (line {line - 1}) to {values[i + 1]!r}; "
+            reason = (f"{what} goes back from {float(values[i])!r} (line {line - 1}) to {float(values[i + 1])!r}; "
                       "expected strictly increasing")
         raise FileFormatError(path, reason, line=line, field=field)
 

@@ -77,8 +77,8 @@ def read_qmt_fullbody(path: str | PathLike[str]) -> SensorStream:
         dt = np.diff(t)
         if np.any(dt <= 0):
             bad = int(np.flatnonzero(dt <= 0)[0])
-            raise FileFormatError(path, f"time must increase strictly; sample {bad + 2} is {t[bad + 1]!r} s after "
-                                        f"{t[bad]!r} s", field="t")
+            raise FileFormatError(path, f"time must increase strictly; sample {bad + 2} is {float(t[bad + 1])!r} s "
+                                        f"after {float(t[bad])!r} s", field="t")
     check_channels(path, chans)  # no missing samples in this format: NaN and inf are refused
     extra = sorted(set(mat.variables) - set(SEGMENTS) - {"t"})
     meta = {"source": str(path), "format": "qmt-fullbody-mat", "dataset": "qmt-fullbody",
