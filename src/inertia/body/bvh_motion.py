@@ -45,7 +45,6 @@ from pathlib import Path
 from typing import Any, Self
 
 import numpy as np
-from numpy.typing import NDArray
 
 from inertia.body import kinematics as kin
 from inertia.body.naming import body_model_map
@@ -60,13 +59,8 @@ __all__ = ["BvhIO", "bvh_text", "write_bvh"]
 
 
 class BvhIO:
-    """BVH reading and writing, mixed into :class:`~inertia.body.motion.Motion` (see the module docstring)."""
-
-    skeleton: Skeleton
-    rate: float
-    orientations: NDArray[np.float64]
-    positions: NDArray[np.float64]
-    translations: NDArray[np.float64] | None
+    """BVH reading and writing, mixed into :class:`~inertia.body.motion.Motion` (see the module docstring): the
+    methods use the host's ``skeleton``, ``rate``, ``orientations``, ``positions`` and ``translations``."""
 
     @classmethod
     def from_bvh(cls, path: str | PathLike[str], *, scale: float = 0.01, labels: Mapping[str, Any] | None = None
