@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 
-from inertia.core.errors import InertiaError, ValidationError
+from inertia.core.errors import ValidationError
 
 __all__ = ["InputSet", "find_inputs", "known_format", "output_name"]
 
@@ -20,30 +20,9 @@ def known_format(path: str | PathLike[str]) -> str | None:
     file name or magic bytes (so a damaged file of a known format is claimed, and its reader's error reaches the
     batch's failure list). A MATLAB file of no known layout, and a non-regular file, are not claimed. Never raises.
     """
-    import importlib
+    from inertia.io.open import claim_format
 
-    from inertia.io import open as io_open
-    from inertia.io._sniff import head_bytes
-
-    p = Path(path)
-    try:
-        if not p.is_file():
-            return None
-        name = p.name.lower()
-        for suffix in io_open._READERS:
-            if name.endswith(suffix):
-                return suffix.lstrip(".")
-        for fmt, module, _ in io_open.FORMATS:
-            try:
-                mod = importlib.import_module(f"inertia.io.{module}")
-            except ImportError:  # an optional dependency is not installed
-                continue
-            if mod.can_read(p):
-                return fmt
-        claim = io_open._name_claim(p, head_bytes(p, 128) or b"")
-    except (InertiaError, OSError):  # a file that cannot even be sniffed is not claimed by the walk
-        return None
-    return None if claim == "mat" else claim
+    return claim_format(path)
 
 
 @dataclass(frozen=True)

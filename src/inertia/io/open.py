@@ -23,7 +23,7 @@ from inertia.core.recording import Recording
 from inertia.core.stream import SensorStream
 from inertia.io._sniff import head_bytes, require_regular_file
 
-__all__ = ["FORMATS", "describe_file", "detect_format", "open_recording"]
+__all__ = ["FORMATS", "claim_format", "describe_file", "detect_format", "open_recording"]
 
 # (format name, module under inertia.io, reader function); tried in order with the module's can_read(path).
 # Specific formats first; the generic table reader is not here (it needs a column mapping).
@@ -109,6 +109,38 @@ def _reader_of(name: str) -> Callable[[Path], Any]:
     return getattr(importlib.import_module(f"inertia.io.{module}"), func)
 
 
+def _sniffed_format(path: Path) -> tuple[str, Callable[[Path], Any]] | None:
+    """The first format of :data:`FORMATS` whose ``can_read`` recognises ``path``, with its reader."""
+    for name, module, func in FORMATS:
+        try:
+            mod = importlib.import_module(f"inertia.io.{module}")
+        except ImportError:  # an optional dependency (ezc3d, pyxdf) is not installed
+            continue
+        if mod.can_read(path):
+            return name, getattr(mod, func)
+    return None
+
+
+def claim_format(path: str | PathLike[str]) -> str | None:
+    """The format a reader claims ``path`` as (by suffix, by a reader's ``can_read``, or by the file's name or
+    magic bytes, so that a damaged file of a known format is claimed), without reading it; None for anything else
+    (a MATLAB file of no known layout, a file that is not regular or cannot be opened). Never raises."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            return None
+        for suffix, (name, _) in _BY_SUFFIX.items():
+            if p.name.lower().endswith(suffix):
+                return name
+        sniffed = _sniffed_format(p)
+        if sniffed is not None:
+            return sniffed[0]
+        claim = _name_claim(p, head_bytes(p, 128) or b"")
+    except (FileFormatError, OSError):
+        return None
+    return None if claim == "mat" else claim
+
+
 def detect_format(path: str | PathLike[str]) -> tuple[str, Callable[[Path], Any]]:
     """``(format name, reader)`` for ``path``.
 
@@ -127,13 +159,9 @@ def detect_format(path: str | PathLike[str]) -> tuple[str, Callable[[Path], Any]
     for suffix, (name, native) in _BY_SUFFIX.items():
         if path.name.lower().endswith(suffix):
             return name, native
-    for name, module, func in FORMATS:
-        try:
-            mod = importlib.import_module(f"inertia.io.{module}")
-        except ImportError:  # an optional dependency (ezc3d, pyxdf) is not installed
-            continue
-        if mod.can_read(path):
-            return name, getattr(mod, func)
+    sniffed = _sniffed_format(path)
+    if sniffed is not None:
+        return sniffed
     claim = _name_claim(path, head_bytes(path, 128) or b"")
     if claim is not None:
         try:
