@@ -41,10 +41,15 @@ def test_allan_deviation_of_white_noise_and_random_walk():
     assert np.isnan(ad[0])
 
 
-def test_allan_deviation_matches_allantools_when_installed():
-    allantools = pytest.importorskip("allantools")
-    x = np.random.default_rng(1).standard_normal(20_000)
-    taus, ad = allan_deviation(x, 100.0, [0.1, 1.0])
+@pytest.mark.parametrize("signal", ["white", "random_walk", "white_plus_drift"])
+def test_allan_deviation_matches_allantools_when_installed(signal):
+    allantools = pytest.importorskip(
+        "allantools", reason="the allantools cross-check needs the crosscheck extra: pip install -e '.[crosscheck]'")
+    rng = np.random.default_rng(1)
+    x = {"white": rng.standard_normal(20_000),
+         "random_walk": np.cumsum(rng.standard_normal(20_000)) * 1e-2,
+         "white_plus_drift": rng.standard_normal(20_000) + np.linspace(0.0, 3.0, 20_000)}[signal]
+    taus, ad = allan_deviation(x, 100.0, [0.05, 0.1, 1.0, 10.0])
     _t2, ad2, *_ = allantools.oadev(x, rate=100.0, data_type="freq", taus=taus)
     np.testing.assert_allclose(ad, ad2, rtol=1e-6)
 
