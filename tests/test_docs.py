@@ -22,6 +22,7 @@ The convention for whoever writes a page (every ``docs/*.md`` is picked up autom
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import re
 import shlex
@@ -39,7 +40,7 @@ PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 RUN_PYTHON = {"python", "py"}
 RUN_SHELL = {"bash", "sh", "shell"}
 NEVER_RUN = {"console", "text", "json", "toml", "yaml", "ini", "csv", "markdown", "md", "diff"}
-NOT_RUN = re.compile(r"<!--\s*not run:\s*(?P<reason>.+?)\s*-->")
+NOT_RUN = re.compile(r"<!--\s*not run:\s*(?P<reason>.+?)\s*-->", re.S)
 FENCE = re.compile(r"^(?P<indent> {0,3})(?P<fence>```+|~~~+)(?P<info>[^`]*)$")
 # placeholder words of a CLI synopsis; written as a real path or value in a runnable line
 CLI_PLACEHOLDERS = re.compile(r"(?<![\w$/{-])(FILE|FILES|DIR|NAME|OUT|URL|HEX|BYTES|PATH|MANIFEST|N)(?![\w}])")
@@ -75,16 +76,28 @@ def parse_blocks(page: Path, text: str | None = None) -> list[Block]:
             i += 1
             continue
         fence, lang = m["fence"], m["info"].strip().split(" ")[0].lower()
-        prev = next((ln for ln in reversed(lines[:i]) if ln.strip()), "")
-        marker = NOT_RUN.search(prev)
+        marker = NOT_RUN.search(_comment_before(lines, i))
         start = i + 1
         i = start
         while i < len(lines) and not lines[i].strip().startswith(fence[:3]):
             i += 1
         blocks.append(Block(page, lang, start + 1, "\n".join(lines[start:i]) + "\n",
-                            marker["reason"] if marker else None))
+                            " ".join(marker["reason"].split()) if marker else None))
         i += 1
     return blocks
+
+
+def _comment_before(lines: list[str], i: int) -> str:
+    """The HTML comment (one or more lines) that ends on the last non-blank line before line ``i``, or ``""``."""
+    j = i - 1
+    while j >= 0 and not lines[j].strip():
+        j -= 1
+    if j < 0 or not lines[j].rstrip().endswith("-->"):
+        return ""
+    end = j
+    while j > 0 and "<!--" not in lines[j]:
+        j -= 1
+    return "\n".join(lines[j:end + 1])
 
 
 def _data_home() -> Path:
@@ -238,7 +251,7 @@ def cli_problems(cmd: str, data_home: Path, setup: tuple[str, ...] = ()) -> list
         problems.append("`datasets fetch` downloads: put it in a block marked <!-- not run: needs network -->")
     variables = block_variables(setup, data_home)
     expanded = [expand(w, variables) for w in words]
-    for flag, value in zip(expanded, expanded[1:], strict=False):
+    for flag, value in itertools.pairwise(expanded):
         if flag in {"--out", "--json", "--markdown", "-o"}:
             target = Path(value).expanduser()
             if target.is_absolute() and (target == data_home or data_home in target.parents):
@@ -246,11 +259,13 @@ def cli_problems(cmd: str, data_home: Path, setup: tuple[str, ...] = ()) -> list
     return problems
 
 
-def shell_datasets(text: str) -> set[str]:
-    """The datasets a shell line reads: ``$INERTIA_DATA/<registry name>``."""
+def shell_datasets(cmd: str, setup: tuple[str, ...] = ()) -> set[str]:
+    """The datasets a shell line reads: ``$INERTIA_DATA/<name>`` (also through the block's variables) and a word
+    that is a dataset's name (``inertia datasets verify broad``)."""
     from inertia.datasets import REGISTRY
 
-    return set(DATA_HOME_REF.findall(text)) & set(REGISTRY)
+    text = expand(cmd, block_variables(setup, Path("$INERTIA_DATA")))
+    return (set(DATA_HOME_REF.findall(text)) | set(shlex.split(text, comments=True))) & set(REGISTRY)
 
 
 def _cli_params() -> list:
@@ -269,7 +284,7 @@ def test_cli_lines_run_as_pasted(cli, tmp_path):
     home = _data_home()
     problems = cli_problems(cli.command, home, cli.setup)
     assert not problems, f"{cli.where}: {cli.command}\n  " + "\n  ".join(problems)
-    _skip_absent(shell_datasets(" ".join((*cli.setup, cli.command))), cli.where)
+    _skip_absent(shell_datasets(cli.command, cli.setup), cli.where)
     env = {**os.environ, "INERTIA_DATA": str(home), "MPLBACKEND": "Agg", "COLUMNS": "120"}
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "src"), env.get("PYTHONPATH")) if p)
     command = "; ".join((*cli.setup, shlex.quote(sys.executable) + " -m " + cli.command))
@@ -318,6 +333,12 @@ walk=$INERTIA_DATA/bandai-namco-motion/walk.bvh
 inertia body show $walk --out $INERTIA_DATA/pose.png
 ```
 
+<!-- not run: takes
+     minutes -->
+```sh
+inertia orientation benchmark --broad $INERTIA_DATA/broad --json b.json
+```
+
 ```
 untagged
 ```
@@ -327,14 +348,17 @@ untagged
 def test_parser_reads_languages_markers_lines_and_continuations():
     blocks = parse_blocks(ROOT / "docs" / "sample.md", SAMPLE)
     assert [(b.lang, b.line, b.not_run) for b in blocks] == [
-        ("python", 4, None), ("bash", 9, "needs network"), ("bash", 13, None), ("", 22, None)]
+        ("python", 4, None), ("bash", 9, "needs network"), ("bash", 13, None), ("sh", 24, "takes minutes"),
+        ("", 28, None)]
     lines = cli_lines(blocks[2])
     assert [(c.line, c.command) for c in lines] == [
         (14, "inertia info $INERTIA_DATA/broad/data_mat/01.mat --json out.json   # comment"),
         (16, "inertia body show FILE.bvh --out pose.png"),
         (18, "inertia body show $walk --out $INERTIA_DATA/pose.png")]
     assert lines[2].setup == ("walk=$INERTIA_DATA/bandai-namco-motion/walk.bvh",)
-    assert shell_datasets(" ".join((*lines[2].setup, lines[2].command))) == {"bandai-namco-motion"}
+    assert shell_datasets(lines[2].command, lines[2].setup) == {"bandai-namco-motion"}
+    assert shell_datasets("inertia --version", lines[2].setup) == set()
+    assert shell_datasets("inertia datasets verify dsads --json  # not hapt", ()) == {"dsads"}
     assert "--out /home/d/pose.png writes into the data home" in cli_problems(
         lines[2].command, Path("/home/d"), lines[2].setup)
     assert block_variables(lines[2].setup, Path("/home/d"))["walk"] == "/home/d/bandai-namco-motion/walk.bvh"
