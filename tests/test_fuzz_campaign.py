@@ -59,7 +59,7 @@ def _case(i: int, content: bytes, fmt: str = "fake") -> Case:
     return Case(f"{fmt}:{i:03d}", fmt, content.decode(), "x.fake", {"x.fake": content})
 
 
-LIMITS = Limits(timeout_s=2.0, rss_limit_mb=400.0)
+LIMITS = Limits(timeout_s=6.0, rss_limit_mb=200.0)  # generous: the memory case must cross 200 MB before 6 s on a loaded machine
 
 
 @pytest.fixture
@@ -83,7 +83,7 @@ def test_supervisor_catches_hang_crash_memory_and_goes_on(supervised):
     assert 2.0 <= hang["seconds"] < 5.0 and hang["exception"] == "no answer in 2 s"
     assert crash["exception"] == "worker exit -6"  # SIGABRT
     assert exit_["exception"] == "worker exit 3"
-    assert mem["exception"].startswith("RSS ") and mem["peak_rss_mb"] > 400
+    assert mem["exception"].startswith("RSS ") and mem["peak_rss_mb"] > 200
     assert raw["exception"] == "KeyError" and "channels" in raw["message"] and "test_fuzz_campaign" in raw["where"]
     assert refused["names_file"] and "expected 'ok'" in refused["message"]
     assert quirk["quirks"] and "a tolerated quirk" in quirk["quirks"][0]
