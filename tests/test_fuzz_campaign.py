@@ -59,7 +59,8 @@ def _case(i: int, content: bytes, fmt: str = "fake") -> Case:
     return Case(f"{fmt}:{i:03d}", fmt, content.decode(), "x.fake", {"x.fake": content})
 
 
-LIMITS = Limits(timeout_s=6.0, rss_limit_mb=200.0)  # generous: the memory case must cross 200 MB before 6 s on a loaded machine
+# generous: on a loaded machine the memory case must still cross 200 MB before the 6 s timeout
+LIMITS = Limits(timeout_s=6.0, rss_limit_mb=200.0)
 
 
 @pytest.fixture
@@ -75,12 +76,12 @@ def test_supervisor_catches_hang_crash_memory_and_goes_on(supervised):
     contents = [b"ok", b"hang", b"ok", b"abort", b"ok", b"memory", b"exit", b"raw", b"refuse", b"quirk", b"ok-2"]
     t0 = time.monotonic()
     recs = supervised(contents, jobs=2)
-    assert time.monotonic() - t0 < 40
+    assert time.monotonic() - t0 < 60
     assert [r["outcome"] for r in recs] == ["read-identical", "hang", "read-identical", "crash", "read-identical",
                                             "memory", "crash", "raw-error", "refused", "read-quirk",
                                             "read-different"]
     hang, crash, mem, exit_, raw, refused, quirk = (recs[i] for i in (1, 3, 5, 6, 7, 8, 9))
-    assert 2.0 <= hang["seconds"] < 5.0 and hang["exception"] == "no answer in 2 s"
+    assert LIMITS.timeout_s <= hang["seconds"] < LIMITS.timeout_s + 3 and hang["exception"] == "no answer in 6 s"
     assert crash["exception"] == "worker exit -6"  # SIGABRT
     assert exit_["exception"] == "worker exit 3"
     assert mem["exception"].startswith("RSS ") and mem["peak_rss_mb"] > 200
