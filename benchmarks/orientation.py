@@ -9,6 +9,11 @@ The plain baseline is ``accel_inclination`` (accelerometer-only tilt, no filter)
 when a target is missed: vqf online/offline 9D default within 0.05 deg of the package figures measured in the same
 run (2.70/2.41 deg on the 17 trials of the data home) and madgwick (original C variant, beta = 0.12) within
 0.3 deg of BROAD's published mean on the trials present.
+
+``wrapper_overhead`` in the JSON: the cost of ``estimate_orientation`` over calling vqf directly on the first BROAD
+trial, online (``vqf.VQF(Ts).updateBatch``) and offline (``vqf.offlineVQF``), best of 5 each, same trial, same
+(default) parameters, timed alternately in the same run; the direct calls get the arrays already C-contiguous (what
+vqf requires), so every copy the wrapper makes counts against it. ``--overhead-only`` measures just that.
 """
 
 from __future__ import annotations
@@ -51,6 +56,43 @@ def package_vqf(broad: Path, trials: list[str]) -> dict[str, float]:
         on.append(total_rmse(VQF(ts).updateBatch(g, a, m)["quat9D"], d["opt_quat"], mov))
         off.append(total_rmse(offlineVQF(g, a, m, ts)["quat9D"], d["opt_quat"], mov))
     return {"online_9d": float(np.mean(on)), "offline_9d": float(np.mean(off))}
+
+
+def wrapper_overhead(broad: Path, repeats: int = 5) -> dict[str, dict[str, float]]:
+    """Best-of-``repeats`` wall time (s) of vqf called directly vs through ``estimate_orientation`` on the first
+    BROAD trial, online and offline, and their ratio (the wrapper's own cost: validation, gap scans, the still-phase
+    unit check, copies, channel building)."""
+    import time
+    import warnings
+
+    from vqf import VQF, offlineVQF
+
+    from inertia.core.errors import InertiaWarning
+    from inertia.io.broad import read_broad_trial
+    from inertia.orientation import estimate_orientation
+
+    d = broad / "data_mat" if (broad / "data_mat").is_dir() else broad
+    path = sorted(d.glob("[0-9][0-9]_*.mat"))[0]
+    s = read_broad_trial(path)
+    g, a, m = (np.ascontiguousarray(s[k]) for k in ("imu.gyr", "imu.acc", "imu.mag"))
+    ts = 1.0 / float(s.rate)
+    calls = {
+        "online": (lambda: VQF(ts).updateBatch(g, a, m), lambda: estimate_orientation(s, "vqf", sensor="imu")),
+        "offline": (lambda: offlineVQF(g, a, m, ts, None),
+                    lambda: estimate_orientation(s, "vqf", sensor="imu", offline=True)),
+    }
+    out: dict[str, dict[str, float]] = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        for mode, (direct, ours) in calls.items():
+            best = {"direct_s": np.inf, "inertia_s": np.inf}
+            for _ in range(repeats):
+                for key, fn in (("direct_s", direct), ("inertia_s", ours)):
+                    t0 = time.perf_counter()
+                    fn()
+                    best[key] = min(best[key], time.perf_counter() - t0)
+            out[mode] = {**best, "ratio": best["inertia_s"] / best["direct_s"]}
+    return {"trial": path.stem, "samples": int(s.n), "repeats": repeats, **out}  # type: ignore[dict-item]
 
 
 def markdown(res: BenchmarkResult, cmd: str) -> str:
@@ -115,7 +157,12 @@ def main() -> int:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--markdown", type=Path)
     ap.add_argument("--check", action="store_true")
+    ap.add_argument("--overhead-only", action="store_true", help="only the wrapper-overhead measurement")
     args = ap.parse_args()
+    if args.overhead_only:
+        print(json.dumps({"wrapper_overhead": wrapper_overhead(args.broad)}, indent=2))
+        return 0
+    overhead = wrapper_overhead(args.broad)
     res = run_benchmark(args.broad, repoimu_dir=args.repoimu)
     pub = published_madgwick(args.broad, res.trials)
     pkg = package_vqf(args.broad, list(res.trials))
@@ -131,6 +178,7 @@ def main() -> int:
           < 0.05 and abs(mg["all"]["total_rmse_deg"] - pub["all"]) <= 0.3)
     out = res.to_dict()
     out["targets"] = {**checks, "met": ok}
+    out["wrapper_overhead"] = overhead
     text = json.dumps(out, indent=2, default=float)
     if args.json:
         args.json.write_text(text, encoding="utf-8")

@@ -20,6 +20,7 @@ from inertia import Channel
 from inertia.core import rotations
 from inertia.demo import synthetic_thigh_stream
 from inertia.io.open import FORMATS
+from inertia.orientation.registry import REGISTRY
 
 SRC = Path(inertia.__file__).parent
 
@@ -38,11 +39,21 @@ def _thigh_with_mag():
     return s.with_channels({"thigh_left.mag": Channel(mag, "uT", kind="mag")})
 
 
-ESTIMATORS = [
-    ("vqf", {}), ("vqf", {"offline": True}), ("vqf", {"use_mag": False}),
-    ("madgwick", {}), ("madgwick", {"use_mag": False}), ("madgwick", {"variant": "fixed"}),
-    ("accel_inclination", {}),
-]
+def _estimators():
+    """Every method of the registry at its defaults and 6D, and each non-default choice of its Params."""
+    out = []
+    for name, m in REGISTRY.items():
+        out += [(name, {}), (name, {"use_mag": False})]
+        for p in m.params_type.SPEC.values():
+            if p.kind == "bool":
+                out.append((name, {"params": {p.name: not p.default}}))
+            elif p.kind == "choice":
+                out += [(name, {"params": {p.name: c}}) for c in p.choices if c != p.default and c != "ahrs"]
+    return out
+
+
+ESTIMATORS = _estimators()
+ONLINE = [name for name, m in REGISTRY.items() if m.make_online is not None]
 
 
 @pytest.mark.parametrize(("method", "kwargs"), ESTIMATORS, ids=[f"{m}-{k}" for m, k in ESTIMATORS])
@@ -61,7 +72,7 @@ def test_every_orientation_method_keeps_the_conventions(method, kwargs):
     assert np.degrees(np.median(err[s.n // 2:])) < 5.0
 
 
-@pytest.mark.parametrize("method", ["vqf", "madgwick"])
+@pytest.mark.parametrize("method", ONLINE)
 def test_every_online_filter_restores_its_state_exactly(method):
     from inertia.orientation import make_filter
 

@@ -3,6 +3,7 @@ reported, a deg/s gyroscope declared rad/s caught at rest."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -15,9 +16,10 @@ import pytest
 
 from inertia.core.errors import InertiaWarning, UnitError, ValidationError
 from inertia.core.stream import Channel, SensorStream
-from inertia.orientation import api, estimate_orientation, make_filter
+from inertia.orientation import estimate_orientation, make_filter
 from inertia.orientation.methods.madgwick import MadgwickFilter, madgwick_ahrs, madgwick_batch, madgwick_many
 from inertia.orientation.methods.vqf import VQF_PARAMS, VQFFilter, vqf_batch
+from inertia.orientation.registry import REGISTRY
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 METHODS = ("vqf", "madgwick", "accel_inclination")
@@ -70,7 +72,7 @@ _ABORT_SCRIPT = textwrap.dedent("""
                 f = make_filter("vqf", 100.0, **{name: value})
                 q = np.array([f.update(g[k], a[k], m[k]) for k in range(n)])
             else:
-                q = vqf_batch(g, a, m, 100.0, params={name: value})
+                q = vqf_batch(g, a, m, 100.0, params={name: value}).quat
             out[f"{name}={value}/{how}"] = "finite" if np.isfinite(q).all() else "nan"
         except Exception as exc:
             out[f"{name}={value}/{how}"] = f"{type(exc).__name__}: {exc}"
@@ -100,7 +102,7 @@ def test_bad_vqf_parameters_are_refused_and_never_abort():
 
 
 def test_vqf_parameters_at_their_limits_run():
-    limits = [(p.name, p.low if not p.low_open else 1e-3, "api") for p in VQF_PARAMS.values() if p.kind == "real"
+    limits = [(p.alias, p.low if not p.low_open else 1e-3, "api") for p in VQF_PARAMS.values() if p.kind == "real"
               and p.low > -np.inf]
     limits += [("magCurrentTau", -1.0, "api"), ("tauAcc", 1e-3, "offline"), ("restFilterTau", 1e-3, "filter"),
                ("magDistRejectionEnabled", False, "api")]
@@ -115,21 +117,24 @@ def test_vqf_spec_matches_the_package():
     from vqf.pyvqf import PyVQFParams
 
     compiled = vqf.VQF(0.01).params  # the C++ VQFParams as a dict: every name and default
-    assert {k: p.default for k, p in VQF_PARAMS.items()} == compiled
-    assert set(PyVQFParams.__dataclass_fields__) == set(VQF_PARAMS)
+    ours = {p.alias: p.default for p in VQF_PARAMS.values() if p.alias}
+    assert ours == compiled
+    assert set(PyVQFParams.__dataclass_fields__) == set(ours)
+    assert set(VQF_PARAMS) - {p.name for p in VQF_PARAMS.values() if p.alias} == {"offline"}  # the one of ours
 
 
 @pytest.mark.parametrize("method", METHODS)
 def test_unknown_parameter_lists_the_known_ones(method):
     g, a, m = imu(100)
-    with pytest.raises(ValidationError, match=f"{method}: unknown parameter 'tau_acc'; known: ") as e:
-        estimate_orientation(stream(g, a, m), method, params={"tau_acc": 3.0})
-    known = {"vqf": "offline, restBiasEstEnabled", "madgwick": "backend, beta, variant",
+    with pytest.raises(ValidationError, match=f"{method}: unknown parameter 'tau_accel'; known: ") as e:
+        estimate_orientation(stream(g, a, m), method, params={"tau_accel": 3.0})
+    known = {"vqf": "offline, rest_bias_est_enabled", "madgwick": "backend, beta, variant",
              "accel_inclination": "none"}[method]
     assert any(k in str(e.value) for k in known.split(", "))
     if method == "vqf":
-        with pytest.raises(ValidationError, match="unknown parameter 'tau_acc'; known: .*tauAcc"):
-            make_filter("vqf", 100.0, tau_acc=3.0)
+        assert "or the wrapped library's names, e.g. 'tauAcc'" in str(e.value)
+        with pytest.raises(ValidationError, match="unknown parameter 'TauAcc'; known: .*tau_acc"):
+            make_filter("vqf", 100.0, TauAcc=3.0)
         with pytest.raises(ValidationError, match="unknown parameter 'gain'"):
             vqf_batch(g, a, m, 100.0, params={"gain": 1.0})
 
@@ -290,14 +295,14 @@ def test_madgwick_batch_never_divides_by_zero(gyr):
 
 
 def test_nan_the_filter_produces_is_reported(monkeypatch):
-    real = api._run
+    real = REGISTRY["vqf"]
 
     def diverging(*args, **kw):
-        q = real(*args, **kw)
-        q[30:40] = np.nan
-        return q
+        res = real.run(*args, **kw)
+        res.quat[30:40] = np.nan
+        return res
 
-    monkeypatch.setattr(api, "_run", diverging)
+    monkeypatch.setitem(REGISTRY, "vqf", dataclasses.replace(real, run=diverging))
     g, a, m = imu(100)
     with pytest.warns(InertiaWarning, match="vqf gave NaN from finite input at samples 30-39"):
         out = estimate_orientation(stream(g, a, m), "vqf")

@@ -146,7 +146,7 @@ def test_vqf_online_filter_matches_batch():
     gyr, acc, mag = imu_from_quats(q, noise=1.0)
     f = make_filter("vqf", RATE)
     online = np.array([f.update(g, a, m) for g, a, m in zip(gyr, acc, mag, strict=True)])
-    assert np.abs(online - vqf_batch(gyr, acc, mag, RATE)).max() < 1e-9
+    assert np.abs(online - vqf_batch(gyr, acc, mag, RATE).quat).max() < 1e-9
 
 
 def test_units_checked_at_the_boundary():

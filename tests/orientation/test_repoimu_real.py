@@ -62,11 +62,11 @@ def test_reference_alignment_and_vqf_inclination(streams):
         ref = align_reference(np.asarray(s["opt.quat"]), a, g, s.time, marker_to_imu=fit.quat)
         assert 0.5 < ref.world_tilt_deg < 3.0  # the Vicon world is the stick's first pose: 1.2-1.8 deg off vertical
         for offline in (False, True):
-            e = broad_errors(vqf_batch(g, a, None, s.rate, offline=offline), ref.quat)
+            e = broad_errors(vqf_batch(g, a, None, s.rate, offline=offline).quat, ref.quat)
             assert e.reference_nan == 0 and e.samples_used == s.time.size
             errs[(name, offline)] = e.inclination_rmse_deg
         # negative control: the inverse reference is far off (measured 6.0-98 deg)
-        bad[name] = broad_errors(vqf_batch(g, a, None, s.rate), rotations.inverse(ref.quat)).inclination_rmse_deg
+        bad[name] = broad_errors(vqf_batch(g, a, None, s.rate).quat, rotations.inverse(ref.quat)).inclination_rmse_deg
     assert min(bad.values()) > 3.0 and np.mean(list(bad.values())) > 20.0, bad
     vals = np.array(list(errs.values()))
     assert np.all((vals > 0.05) & (vals < 1.5)), errs

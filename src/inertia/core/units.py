@@ -181,25 +181,34 @@ _PLAUSIBLE_MEDIAN_NORM: dict[str, tuple[float, float]] = {
 }
 
 
-def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal") -> None:
+def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal",
+                    norms: ArrayLike | None = None) -> None:
     """Raise :class:`UnitError` if the median norm of ``values`` (shape ``(n, 3)``) contradicts ``unit``.
 
     Used at the boundary of algorithms that need SI input (e.g. an accelerometer in g declared as m/s^2 has a
-    median norm near 1, not 9.81). Units without a known plausible range are not checked.
+    median norm near 1, not 9.81). Units without a known plausible range are not checked. ``norms``: the row norms
+    of ``values`` when the caller has them already (``values`` in an SI unit then), so they are not computed twice.
     """
     u = normalize_unit(unit)
     si = si_unit_of(u)
     if si not in _PLAUSIBLE_MEDIAN_NORM:
         return
-    arr = convert(values, u, si)
-    if arr.ndim != 2 or arr.shape[0] == 0:
-        return
-    norms = row_norms(arr)
-    norms = norms[np.isfinite(norms)]
+    if norms is None or u != si:
+        arr = convert(values, u, si)
+        if arr.ndim != 2 or arr.shape[0] == 0:
+            return
+        norms = row_norms(arr)
+    norms = np.asarray(norms, dtype=np.float64)
+    finite = np.isfinite(norms)
+    if not finite.all():
+        norms = norms[finite]
     if norms.size == 0:
         return
-    med = float(np.median(norms))
     lo, hi = _PLAUSIBLE_MEDIAN_NORM[si]
+    half = norms.size // 2
+    if np.count_nonzero(norms <= hi) > half and np.count_nonzero(norms >= lo) > half:
+        return  # more than half on each side of the range: the median is inside (no sort needed)
+    med = float(np.median(norms))
     if not lo <= med <= hi:
         hint = {
             "m/s^2": "an accelerometer in g must be declared 'g' (or converted with to_si)",
@@ -311,21 +320,55 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
 
 
 def _across_gravity(g: NDArray[np.float64], a: NDArray[np.float64], window_s: float,
-                    rate: float) -> NDArray[np.float64]:
+                    rate: float, rows: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
     """``ω`` without its component along gravity (the local mean of ``a`` over ``window_s``), ``(n, 3)``.
 
     While the accelerometer holds still, a real rotation can only be about the vertical (a turn in place keeps
     gravity fixed in the sensor frame); what the gyroscope reads across gravity is its bias and noise.
+    ``rows``: compute only these samples (the others are NaN); no row's value depends on another's.
     """
-    w = max(1, round(min(window_s * rate, a.shape[0])))
-    a0 = np.where(np.isfinite(a), a, 0.0)
-    c = np.cumsum(np.concatenate([np.zeros((1, 3)), a0]), axis=0)
-    idx = np.arange(a.shape[0])
-    lo, hi = np.clip(idx - w // 2, 0, a.shape[0]), np.clip(idx - w // 2 + w, 0, a.shape[0])
-    up = (c[hi] - c[lo]) / np.maximum(hi - lo, 1)[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        up = up / row_norms(up)[:, None]
-        return g - np.sum(g * up, axis=1, keepdims=True) * up
+    n = a.shape[0]
+    w = max(1, round(min(window_s * rate, n)))
+    h = w // 2
+    out = np.full(g.shape, np.nan)
+    for s0, s1 in [(0, n)] if rows is None else runs(rows):
+        # the window of row i is a[clip(i - h) : clip(i - h + w)]; its sum from one cumulative sum over the span,
+        # padded so that both ends are plain slices (a clipped index repeats the first or last partial sum)
+        e0, e1 = max(0, s0 - h), min(n, s1 - h + w)
+        seg = a[e0:e1]
+        c = np.zeros((e1 - e0 + 1 + (e0 - s0 + h) + (s1 - h + w - e1), 3))
+        body = c[e0 - s0 + h + 1: e0 - s0 + h + 1 + e1 - e0]
+        np.cumsum(np.where(np.isfinite(seg), seg, 0.0), axis=0, out=body)
+        c[e0 - s0 + h + 1 + e1 - e0:] = c[e0 - s0 + h + e1 - e0]
+        i = np.arange(s0, s1)
+        count = np.clip(i - h + w, 0, n) - np.clip(i - h, 0, n)
+        up = (c[w: w + s1 - s0] - c[: s1 - s0]) / np.maximum(count, 1)[:, None]
+        sq = np.einsum("ij,ij->i", up, up)
+        norm = np.sqrt(sq)
+        odd = ~((sq > 1e-290) & (sq < 1e290))  # NaN, zero, huge or tiny: the overflow-safe norm
+        if odd.any():
+            norm[odd] = row_norms(up[odd])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            up /= norm[:, None]
+            gi = g[s0:s1]
+            out[s0:s1] = gi - np.einsum("ij,ij->i", gi, up)[:, None] * up
+    return out
+
+
+def _rest_rate_bound(g: NDArray[np.float64], mask: NDArray[np.bool_], w: int) -> float:
+    """The largest mean ``|ω|`` over ``w`` consecutive samples inside a run of ``mask`` (inf if any is not finite):
+    every block :func:`check_gyro_still` counts lies in such a run, and ``|mean v| <= mean |v| <= mean |ω|`` for
+    ``v`` the rate across gravity, so its level cannot exceed this."""
+    best = 0.0
+    for lo, hi in runs(mask, min_length=w):
+        seg = g[lo:hi]
+        c = np.zeros(hi - lo + 1)
+        np.cumsum(np.sqrt(np.einsum("ij,ij->i", seg, seg)), out=c[1:])
+        top = float(np.max(c[w:] - c[:-w])) / w
+        if not np.isfinite(top):
+            return np.inf
+        best = max(best, top)
+    return best
 
 
 def check_gyro_still(
@@ -341,6 +384,7 @@ def check_gyro_still(
     window_s: float = 1.0,
     acc_std: float = 0.15,
     warn: bool = True,
+    quick: bool = False,
 ) -> GyroStillCheck | None:
     """Check a gyroscope's reading at rest against its declared unit: catch deg/s data declared as rad/s.
 
@@ -360,13 +404,18 @@ def check_gyro_still(
         Rest needed to judge, s.
     warn : bool
         Emit an :class:`InertiaWarning` when the reading looks like deg/s.
+    quick : bool
+        Return ``None`` at once when even the largest mean ``|ω|`` over any ``window_s`` of rest is under
+        :data:`STILL_GYRO_MAX` (then no rest block's ``|mean ω|`` across gravity can exceed it: nothing to report),
+        for callers that only want the warning; otherwise measure as usual.
 
     Returns
     -------
     GyroStillCheck or None
         ``level`` is the median over the ``window_s`` rest blocks of ``|mean ω|`` (rad/s as declared): the bias
         the gyroscope reads at rest, oscillations and noise averaged out. Above :data:`STILL_GYRO_MAX` the data
-        looks like deg/s. ``None`` when there is too little rest to judge (or the unit is not an angular rate).
+        looks like deg/s. ``None`` when there is too little rest to judge (or the unit is not an angular rate), or,
+        with ``quick``, when the reading is surely plausible.
 
     Notes
     -----
@@ -385,12 +434,10 @@ def check_gyro_still(
         raise ValidationError(f"rate must be a finite positive number of Hz, got {rate!r}")
     if still is None and acc is None:
         raise ValidationError("check_gyro_still needs still= (a rest mask) or acc= (to find rest)")
-    vec = g
     if acc is not None:
         a = convert(acc, normalize_unit(acc_unit), "m/s^2")
         if a.shape != g.shape:
             raise ValidationError(f"acc has shape {a.shape}, {name} has {g.shape}")
-        vec = _across_gravity(g, a, window_s, float(rate))
     if still is not None:
         mask = np.asarray(still, dtype=bool).reshape(-1)
         if mask.shape[0] != g.shape[0]:
@@ -398,7 +445,12 @@ def check_gyro_still(
     else:
         mask = _acc_still(a, float(rate), window_s, acc_std)
     w = max(5, round(min(window_s * rate, g.shape[0] + 1)))
-    ok = mask & np.all(np.isfinite(vec), axis=1)
+    if quick and _rest_rate_bound(g, mask, w) * (1.0 + 1e-6) <= STILL_GYRO_MAX:
+        return None
+    vec = g if acc is None else _across_gravity(g, a, window_s, float(rate), rows=mask)  # only rest rows count
+    ok = np.zeros_like(mask)
+    for lo, hi in runs(mask, min_length=w):  # only runs of a whole block can count
+        ok[lo:hi] = np.all(np.isfinite(vec[lo:hi]), axis=1)
     means = [vec[lo: lo + (hi - lo) // w * w].reshape(-1, w, 3).mean(axis=1) for lo, hi in runs(ok, min_length=w)]
     n_blocks = sum(m.shape[0] for m in means)
     if n_blocks == 0 or n_blocks * w < min_still_s * rate:

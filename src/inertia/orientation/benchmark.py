@@ -190,6 +190,14 @@ def _crossval(grid_scores: dict[Any, dict[str, TrialScore]], fa: list[str], fb: 
     return out, chosen
 
 
+def _vqf(g: np.ndarray, a: np.ndarray, m: np.ndarray | None, rate: float, offline: bool,
+         params: dict[str, Any] | None = None) -> np.ndarray:
+    """vqf through the method registry, with ``estimate_orientation``'s restart after NaN/implausible gaps."""
+    from inertia.orientation.api import run_batch
+
+    return run_batch("vqf", g, a, m, rate, {**(params or {}), "offline": offline})[0].quat
+
+
 def _throughput(fn: Callable[[], Any], n: int) -> float:
     t0 = time.perf_counter()
     fn()
@@ -211,7 +219,6 @@ def run_benchmark(
     """
     from inertia.orientation.methods.inclination import tilt_quaternions
     from inertia.orientation.methods.madgwick import madgwick_ahrs, madgwick_batch, madgwick_many
-    from inertia.orientation.methods.vqf import vqf_batch
 
     say = progress or (lambda _m: None)
     t_start = time.perf_counter()
@@ -255,11 +262,11 @@ def run_benchmark(
             for ta, tm in grid:
                 p = {"tauAcc": ta} if tm is None else {"tauAcc": ta, "tauMag": tm}
                 grid_scores[(ta, tm)] = {
-                    n: _score(vqf_batch(g, a, m if nine_d else None, rate, offline=offline, params=p), streams[n],
+                    n: _score(_vqf(g, a, m if nine_d else None, rate, offline, p), streams[n],
                               {"offline": offline, **p}, nine_d)
                     for n, (g, a, m) in imu.items()
                 }
-            default = {n: _score(vqf_batch(g, a, m if nine_d else None, rate, offline=offline), streams[n],
+            default = {n: _score(_vqf(g, a, m if nine_d else None, rate, offline), streams[n],
                                  {"offline": offline, "params": "package defaults"}, nine_d)
                        for n, (g, a, m) in imu.items()}
             key_m = "total_rmse_deg" if nine_d else "inclination_rmse_deg"
@@ -319,10 +326,10 @@ def run_benchmark(
     nn = g.shape[0]
     k = min(nn, 3000)
     thr = {
-        "vqf_online_9d": _throughput(lambda: vqf_batch(g, a, m, rate), nn),
-        "vqf_offline_9d": _throughput(lambda: vqf_batch(g, a, m, rate, offline=True), nn),
-        "vqf_online_6d": _throughput(lambda: vqf_batch(g, a, None, rate), nn),
-        "vqf_offline_6d": _throughput(lambda: vqf_batch(g, a, None, rate, offline=True), nn),
+        "vqf_online_9d": _throughput(lambda: _vqf(g, a, m, rate, False), nn),
+        "vqf_offline_9d": _throughput(lambda: _vqf(g, a, m, rate, True), nn),
+        "vqf_online_6d": _throughput(lambda: _vqf(g, a, None, rate, False), nn),
+        "vqf_offline_6d": _throughput(lambda: _vqf(g, a, None, rate, True), nn),
         "madgwick": _throughput(lambda: madgwick_batch(g, a, m, rate, 0.1), nn),
         "madgwick_6d": _throughput(lambda: madgwick_batch(g, a, None, rate, 0.1), nn),
         "madgwick_ahrs_package(first 3000 samples)": _throughput(lambda: madgwick_ahrs(g[:k], a[:k], m[:k], rate, 0.1),
@@ -376,7 +383,6 @@ def _repoimu(repo_dir: str | Path, say: Callable[[str], None]) -> dict[str, Any]
     from inertia.orientation.alignment import align_heading_once, align_reference, fit_marker_to_imu
     from inertia.orientation.methods.inclination import tilt_quaternions
     from inertia.orientation.methods.madgwick import madgwick_batch
-    from inertia.orientation.methods.vqf import vqf_batch
 
     root = Path(repo_dir)
     tdir = root / "TStick" if (root / "TStick").is_dir() else root
@@ -422,10 +428,10 @@ def _repoimu(repo_dir: str | Path, say: Callable[[str], None]) -> dict[str, Any]
                 "reference_jumps_over_20deg": int(np.sum(steps > 20.0)), "alignment": ref.summary()}
         info["saturated"] = info["gyro_saturated_samples"] > 0
         ests = {
-            "vqf_online_9d": vqf_batch(g, a, m, s.rate),
-            "vqf_online_6d": vqf_batch(g, a, None, s.rate),
-            "vqf_offline_9d": vqf_batch(g, a, m, s.rate, offline=True),
-            "vqf_offline_6d": vqf_batch(g, a, None, s.rate, offline=True),
+            "vqf_online_9d": _vqf(g, a, m, s.rate, False),
+            "vqf_online_6d": _vqf(g, a, None, s.rate, False),
+            "vqf_offline_9d": _vqf(g, a, m, s.rate, True),
+            "vqf_offline_6d": _vqf(g, a, None, s.rate, True),
             "madgwick": madgwick_batch(g, a, m, s.rate, 0.1, variant="original_c"),
             "madgwick_fixed": madgwick_batch(g, a, m, s.rate, 0.1, variant="fixed"),
             "madgwick_6d": madgwick_batch(g, a, None, s.rate, 0.1),

@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
-from inertia.orientation._params import Param, check_params, check_rate
+from inertia.orientation._params import MethodParams, Param, check_params, check_rate, params_dataclass
 from inertia.orientation.methods._frames import NWU_TO_ENU, acc_quat, accmag_quat, nwu_to_enu
 
 __all__ = ["BACKENDS", "MADGWICK_PARAMS", "MadgwickParams", "MadgwickState", "madgwick_ahrs", "madgwick_batch",
@@ -53,27 +53,27 @@ MADGWICK_PARAMS: dict[str, Param] = {p.name: p for p in (
 def check_madgwick_params(params: Mapping[str, Any] | None, *, owner: str = "madgwick") -> dict[str, Any]:
     """``params`` checked against :data:`MADGWICK_PARAMS`, and the one rule between them (ahrs: fixed only)."""
     p = check_params(MADGWICK_PARAMS, params, owner=owner)
-    if p.get("backend") == "ahrs" and p.get("variant", "original_c") != "fixed":
-        raise ValidationError(f"{owner}: backend 'ahrs' implements only variant='fixed', got "
-                              f"variant={p.get('variant', 'original_c')!r}")
+    _ahrs_is_fixed(p.get("backend", "numpy"), p.get("variant", "original_c"), owner)
     return p
+
+
+def _ahrs_is_fixed(backend: str, variant: str, owner: str) -> None:
+    if backend == "ahrs" and variant != "fixed":
+        raise ValidationError(f"{owner}: backend 'ahrs' implements only variant='fixed', got variant={variant!r}")
+
+
+def _check_together(self: MethodParams) -> None:
+    _ahrs_is_fixed(self.backend, self.variant, self.OWNER)  # type: ignore[attr-defined]
+
+
+MadgwickParams = params_dataclass(
+    "MadgwickParams", MADGWICK_PARAMS, owner="madgwick", module=__name__, check_together=_check_together,
+    doc="Madgwick's parameters (validated on construction; ``backend='ahrs'`` implements ``variant='fixed'`` only).")
+
+
 _MAG_SCALE = {"original_c": 0.5, "fixed": 1.0}
 _ENU_TO_NWU = rotations.inverse(NWU_TO_ENU)
 _SCALAR_BELOW = 24  # batch size under which madgwick_many runs job by job (numpy per-step overhead, measured)
-
-
-@dataclass
-class MadgwickParams:
-    """Madgwick's parameters: ``beta`` (rad/s), ``variant`` ("original_c" or "fixed"), ``rate`` (Hz)."""
-
-    rate: float
-    beta: float = 0.1
-    variant: str = "original_c"
-
-    def __post_init__(self) -> None:
-        self.rate = check_rate(self.rate, owner="madgwick")
-        p = check_madgwick_params({"beta": self.beta, "variant": self.variant})
-        self.beta, self.variant = p["beta"], p["variant"]
 
 
 @dataclass
@@ -335,17 +335,42 @@ def madgwick_ahrs(
 class MadgwickFilter:
     """Online Madgwick filter (:class:`~inertia.orientation.online.OrientationFilter` protocol), numpy backend.
 
+    Parameters
+    ----------
+    rate : float
+        Sampling rate, Hz.
+    params : MadgwickParams or mapping, optional
+        ``beta`` (rad/s) and ``variant``; keywords are taken as parameters too (``MadgwickFilter(100.0, beta=0.2)``).
+        ``backend`` must stay "numpy" (the online filter is our port).
+    use_mag : bool
+        MARG (9D) when a magnetometer sample is given to ``update``; else IMU (6D).
+
     ``update(gyr, acc, mag=None)`` takes one sample (rad/s, m/s^2, any-unit mag) and returns the sensor-to-ENU
-    quaternion. ``state`` / ``params`` are dataclasses; assigning ``state`` restores the filter exactly.
+    quaternion. ``state`` (:class:`MadgwickState`) restores the filter exactly. Madgwick estimates no bias and
+    detects neither rest nor magnetic disturbances.
     """
 
-    def __init__(self, rate: float, beta: float = 0.1, variant: str = "original_c") -> None:
-        self._params = MadgwickParams(rate=rate, beta=beta, variant=variant)
+    def __init__(self, rate: float, params: MethodParams | Mapping[str, Any] | None = None, *,
+                 use_mag: bool = True, **kw: Any) -> None:
+        if kw:
+            if params is not None:
+                raise ValidationError("madgwick: give the parameters either as params= or as keywords, not both")
+            params = kw
+        p = MadgwickParams.coerce(params)
+        if p.backend != "numpy":  # type: ignore[attr-defined]
+            raise ValidationError(f"madgwick: the online filter is our port (backend 'numpy'), got "
+                                  f"backend={p.backend!r}")  # type: ignore[attr-defined]
+        self.rate = check_rate(rate, owner="madgwick")
+        if not isinstance(use_mag, bool | np.bool_):
+            raise ValidationError(f"madgwick: use_mag must be True or False, got {use_mag!r}")
+        self.use_mag = bool(use_mag)
+        self._params = p
         self._q: NDArray[np.float64] | None = None
 
     @property
-    def params(self) -> MadgwickParams:
-        return MadgwickParams(**vars(self._params))
+    def params(self) -> MethodParams:
+        """The filter's :class:`MadgwickParams` (frozen)."""
+        return self._params
 
     @property
     def state(self) -> MadgwickState:
@@ -366,13 +391,13 @@ class MadgwickFilter:
     def update(self, gyr: ArrayLike, acc: ArrayLike, mag: ArrayLike | None = None) -> NDArray[np.float64]:
         g = np.asarray(gyr, dtype=np.float64).reshape(1, 3)
         a = np.asarray(acc, dtype=np.float64).reshape(1, 3)
-        m = None if mag is None else np.asarray(mag, dtype=np.float64).reshape(1, 3)
+        m = None if mag is None or not self.use_mag else np.asarray(mag, dtype=np.float64).reshape(1, 3)
         if self._q is None:
             self._q = _init_nwu(a[0], None if m is None else m[0])
             return self.quat
-        p = self._params
+        p: Any = self._params
         q = _step_scalar(tuple(self._q.tolist()), tuple(g[0].tolist()), tuple(a[0].tolist()),
-                         None if m is None else tuple(m[0].tolist()), p.beta, 1.0 / p.rate, _MAG_SCALE[p.variant])
+                         None if m is None else tuple(m[0].tolist()), p.beta, 1.0 / self.rate, _MAG_SCALE[p.variant])
         self._q = np.array(q)
         return self.quat
 
