@@ -12,8 +12,10 @@ run (2.70/2.41 deg on the 17 trials of the data home) and madgwick (original C v
 
 ``wrapper_overhead`` in the JSON: the cost of ``estimate_orientation`` over calling vqf directly on the first BROAD
 trial, online (``vqf.VQF(Ts).updateBatch``) and offline (``vqf.offlineVQF``), best of 5 each, same trial, same
-(default) parameters, timed alternately in the same run; the direct calls get the arrays already C-contiguous (what
-vqf requires), so every copy the wrapper makes counts against it. ``--overhead-only`` measures just that.
+(default) parameters, timed alternately in the same run. ``ratio``: against the direct call on arrays made
+C-contiguous beforehand (what vqf requires; it refuses others), so every copy the wrapper makes counts against it;
+``ratio_vs_direct_with_copy``: against the direct call that first makes the stream's arrays (column-major, as the
+BROAD reader gives them) C-contiguous itself, as it must. ``--overhead-only`` measures just that.
 """
 
 from __future__ import annotations
@@ -76,22 +78,30 @@ def wrapper_overhead(broad: Path, repeats: int = 5) -> dict[str, dict[str, float
     s = read_broad_trial(path)
     g, a, m = (np.ascontiguousarray(s[k]) for k in ("imu.gyr", "imu.acc", "imu.mag"))
     ts = 1.0 / float(s.rate)
+
+    def c(k: str) -> np.ndarray:
+        return np.ascontiguousarray(s[k])
+
     calls = {
-        "online": (lambda: VQF(ts).updateBatch(g, a, m), lambda: estimate_orientation(s, "vqf", sensor="imu")),
+        "online": (lambda: VQF(ts).updateBatch(g, a, m),
+                   lambda: VQF(ts).updateBatch(c("imu.gyr"), c("imu.acc"), c("imu.mag")),
+                   lambda: estimate_orientation(s, "vqf", sensor="imu")),
         "offline": (lambda: offlineVQF(g, a, m, ts, None),
+                    lambda: offlineVQF(c("imu.gyr"), c("imu.acc"), c("imu.mag"), ts, None),
                     lambda: estimate_orientation(s, "vqf", sensor="imu", offline=True)),
     }
     out: dict[str, dict[str, float]] = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaWarning)
-        for mode, (direct, ours) in calls.items():
-            best = {"direct_s": np.inf, "inertia_s": np.inf}
+        for mode, (direct, direct_copy, ours) in calls.items():
+            best = {"direct_s": np.inf, "direct_with_copy_s": np.inf, "inertia_s": np.inf}
             for _ in range(repeats):
-                for key, fn in (("direct_s", direct), ("inertia_s", ours)):
+                for key, fn in (("direct_s", direct), ("direct_with_copy_s", direct_copy), ("inertia_s", ours)):
                     t0 = time.perf_counter()
                     fn()
                     best[key] = min(best[key], time.perf_counter() - t0)
-            out[mode] = {**best, "ratio": best["inertia_s"] / best["direct_s"]}
+            out[mode] = {**best, "ratio": best["inertia_s"] / best["direct_s"],
+                         "ratio_vs_direct_with_copy": best["inertia_s"] / best["direct_with_copy_s"]}
     return {"trial": path.stem, "samples": int(s.n), "repeats": repeats, **out}  # type: ignore[dict-item]
 
 

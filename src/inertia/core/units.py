@@ -311,11 +311,13 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
     if nb == 0:
         return still
     blocks = acc[: nb * w].reshape(nb, w, acc.shape[1])
-    with np.errstate(invalid="ignore"):
-        ok = np.all(np.isfinite(blocks), axis=(1, 2))
-        quiet = np.all(np.std(blocks, axis=1) < acc_std, axis=1)
-        near_g = np.abs(row_norms(np.mean(blocks, axis=1)) - STANDARD_GRAVITY) < 2.0
-    still[: nb * w] = np.repeat(ok & quiet & near_g, w)
+    with np.errstate(invalid="ignore", over="ignore"):
+        mean = np.mean(blocks, axis=1, keepdims=True)
+        std = np.sqrt(np.mean((blocks - mean) ** 2, axis=1))  # np.std's steps, reusing the mean
+        # a block with a NaN or inf entry has a NaN or inf std or mean: neither quiet nor near g
+        quiet = np.all(std < acc_std, axis=1)
+        near_g = np.abs(row_norms(mean[:, 0]) - STANDARD_GRAVITY) < 2.0
+    still[: nb * w] = np.repeat(quiet & near_g, w)
     return still
 
 
@@ -355,15 +357,17 @@ def _across_gravity(g: NDArray[np.float64], a: NDArray[np.float64], window_s: fl
     return out
 
 
-def _rest_rate_bound(g: NDArray[np.float64], mask: NDArray[np.bool_], w: int) -> float:
+def _rest_rate_bound(g: NDArray[np.float64], mask: NDArray[np.bool_], w: int,
+                     norms: ArrayLike | None = None) -> float:
     """The largest mean ``|ω|`` over ``w`` consecutive samples inside a run of ``mask`` (inf if any is not finite):
     every block :func:`check_gyro_still` counts lies in such a run, and ``|mean v| <= mean |v| <= mean |ω|`` for
     ``v`` the rate across gravity, so its level cannot exceed this."""
     best = 0.0
+    nrm = None if norms is None else np.asarray(norms, dtype=np.float64)
     for lo, hi in runs(mask, min_length=w):
         seg = g[lo:hi]
         c = np.zeros(hi - lo + 1)
-        np.cumsum(np.sqrt(np.einsum("ij,ij->i", seg, seg)), out=c[1:])
+        np.cumsum(np.sqrt(np.einsum("ij,ij->i", seg, seg)) if nrm is None else nrm[lo:hi], out=c[1:])
         top = float(np.max(c[w:] - c[:-w])) / w
         if not np.isfinite(top):
             return np.inf
@@ -385,6 +389,7 @@ def check_gyro_still(
     acc_std: float = 0.15,
     warn: bool = True,
     quick: bool = False,
+    gyr_norms: ArrayLike | None = None,
 ) -> GyroStillCheck | None:
     """Check a gyroscope's reading at rest against its declared unit: catch deg/s data declared as rad/s.
 
@@ -407,7 +412,8 @@ def check_gyro_still(
     quick : bool
         Return ``None`` at once when even the largest mean ``|ω|`` over any ``window_s`` of rest is under
         :data:`STILL_GYRO_MAX` (then no rest block's ``|mean ω|`` across gravity can exceed it: nothing to report),
-        for callers that only want the warning; otherwise measure as usual.
+        for callers that only want the warning; otherwise measure as usual. ``gyr_norms``: the row norms of
+        ``gyr`` in rad/s when the caller has them already (the quick bound uses them).
 
     Returns
     -------
@@ -445,7 +451,7 @@ def check_gyro_still(
     else:
         mask = _acc_still(a, float(rate), window_s, acc_std)
     w = max(5, round(min(window_s * rate, g.shape[0] + 1)))
-    if quick and _rest_rate_bound(g, mask, w) * (1.0 + 1e-6) <= STILL_GYRO_MAX:
+    if quick and _rest_rate_bound(g, mask, w, gyr_norms) * (1.0 + 1e-6) <= STILL_GYRO_MAX:
         return None
     vec = g if acc is None else _across_gravity(g, a, window_s, float(rate), rows=mask)  # only rest rows count
     ok = np.zeros_like(mask)

@@ -93,12 +93,15 @@ def _find_sensor(stream: SensorStream, sensor: str | None) -> str:
 
 @dataclass(frozen=True)
 class _Input:
-    """One input channel in SI: ``data`` (n, 3) float64, its ``unit`` and its row norms (computed once)."""
+    """One input channel in SI: ``data`` (n, 3) float64 as given, ``c`` the same C-contiguous (what vqf needs; the
+    checks run on ``data``, whose layout, often the reader's column-major one, suits them), its ``unit`` and its
+    row norms (computed once)."""
 
     name: str
     data: NDArray[np.float64]
     unit: str
     norms: NDArray[np.float64]
+    c: NDArray[np.float64]
 
 
 def _norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -132,7 +135,7 @@ def _inputs(stream: SensorStream, sensor: str, need_gyr: bool, use_mag: bool) ->
         x = np.asarray(ch.data, dtype=np.float64)
         norms = _norms(x)
         check_plausible(x, ch.unit, name=name, norms=norms)
-        out[q] = _Input(name, x, ch.unit, norms)
+        out[q] = _Input(name, x, ch.unit, norms, np.ascontiguousarray(x))
     return out
 
 
@@ -257,7 +260,7 @@ def _run_runs(m: OrientationMethod, p: MethodParams, ins: dict[str, _Input], bad
               rate: float, n: int) -> BatchResult:
     """The method over each run of usable samples (restarting after each gap), assembled over all ``n`` samples:
     NaN (masks: False) over the gaps."""
-    gyr, acc, mag = (ins[q].data if q in ins else None for q in ("gyr", "acc", "mag"))
+    gyr, acc, mag = (ins[q].c if q in ins else None for q in ("gyr", "acc", "mag"))
     if not bad.any():
         return m.run(gyr, acc, mag, rate, p)
     full = {k: np.full((n, *shape), False if dt is np.bool_ else np.nan, dtype=dt)
@@ -277,15 +280,29 @@ def _run_checked(m: OrientationMethod, p: MethodParams, ins: dict[str, _Input], 
     gyr = ins.get("gyr")
     _check_steps(m, p, gyr, bad, rate)
     if still_check and gyr is not None:
-        g = gyr.data if not bad.any() else np.where(bad[:, None], np.nan, gyr.data)
-        check_gyro_still(g, "rad/s", rate=rate, acc=ins["acc"].data, name=gyr.name, quick=True)
+        clean = not bad.any()
+        g = gyr.data if clean else np.where(bad[:, None], np.nan, gyr.data)
+        check_gyro_still(g, "rad/s", rate=rate, acc=ins["acc"].data, name=gyr.name, quick=True,
+                         gyr_norms=gyr.norms if clean else None)
     res = _run_runs(m, p, ins, bad, rate, n)
-    out_nan = ~np.all(np.isfinite(res.quat), axis=1)
+    out_nan = _nan_rows(res.quat)
     produced = out_nan & ~bad
     if produced.any():
         warnings.warn(f"{sensor}: {m.name} gave NaN from finite input at samples {_fmt(runs(produced))} (the filter "
                       "diverged); those samples are NaN in the output", InertiaWarning, stacklevel=3)
     return res, Gaps(nonfinite, implausible, out_nan)
+
+
+_ONES4 = np.ones(4)
+
+
+def _nan_rows(q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Rows of ``q`` (n, 4) with a non-finite entry: from the row sums (one matrix-vector product, far faster than
+    a reduction along the short axis), checked entry by entry only where a sum is not finite."""
+    odd = ~np.isfinite(q @ _ONES4)
+    if odd.any():
+        odd[odd] = ~np.all(np.isfinite(q[odd]), axis=1)
+    return odd
 
 
 def run_batch(
@@ -330,7 +347,7 @@ def run_batch(
         a = np.asarray(x, dtype=np.float64)
         if a.ndim != 2 or a.shape[1:] != (3,):
             raise ValidationError(f"{method}: {q} must have shape (n, 3), got {a.shape}")
-        ins[q] = _Input(f"{name}.{q}", a, unit, _norms(a))
+        ins[q] = _Input(f"{name}.{q}", a, unit, _norms(a), np.ascontiguousarray(a))
     if m.needs_gyr and "gyr" not in ins:
         raise ValidationError(f"{method} needs gyr (rad/s)")
     n = ins["acc"].data.shape[0]
