@@ -37,12 +37,11 @@ class OrientationPipeline:
     stream: str | None = None
 
     def __post_init__(self) -> None:
-        from inertia.orientation.api import METHODS, _method_params
+        from inertia.orientation.api import METHODS, method_params
 
         if self.method not in METHODS:
             raise ValidationError(f"unknown orientation method {self.method!r}; known: {', '.join(METHODS)}")
-        _method_params(self.method, None, {"offline": self.offline, "beta": self.beta, "variant": self.variant,
-                                           "backend": "numpy"})
+        method_params(self.method, None, offline=self.offline, beta=self.beta, variant=self.variant)
 
     def get_params(self) -> dict[str, Any]:
         """The parameters (what a batch's completion record stores and compares)."""
