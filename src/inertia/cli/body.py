@@ -8,11 +8,11 @@ from typing import Annotated
 
 import typer
 
-from inertia.cli.main import STREAM_SUFFIXES, check_output, say
+from inertia.cli.console import STREAM_SUFFIXES, check_output, say
 from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
-                  no_args_is_help=True)
+                  no_args_is_help=True, add_completion=False)
 
 BvhFile = Annotated[Path, typer.Argument(help="A BVH motion file (e.g. a Bandai-Namco motion).")]
 

@@ -21,7 +21,7 @@ from rich.progress import (
 from rich.table import Table
 
 app = typer.Typer(help="The data home ($INERTIA_DATA): list, fetch and verify the known datasets.",
-                  no_args_is_help=True)
+                  no_args_is_help=True, add_completion=False)
 
 HomeOpt = Annotated[Path | None, typer.Option("--home", help="Data home (default: $INERTIA_DATA or ~/inertia_data).")]
 

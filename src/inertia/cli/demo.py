@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.text import Text
 
-from inertia.cli.main import check_output, console, say
+from inertia.cli.console import check_output, console, say
 from inertia.core.atomic import write_text
 from inertia.core.errors import ValidationError
 from inertia.demo import run_demo

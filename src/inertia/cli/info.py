@@ -10,7 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 import inertia.body  # noqa: F401  (registers the BVH reader)
-from inertia.cli.main import console
+from inertia.cli.console import console
 from inertia.io.open import describe_file
 
 

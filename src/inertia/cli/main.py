@@ -9,7 +9,6 @@ stdout (``inertia datasets list | head -1``) ends the command quietly.
 from __future__ import annotations
 
 import contextlib
-import errno
 import importlib
 import os
 import shlex
@@ -19,14 +18,20 @@ import warnings
 from collections import Counter
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Annotated, TextIO
+from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
 import typer
-from rich.console import Console
+import typer.main
+from typer.core import TyperGroup
 
 import inertia
-from inertia.core.atomic import check_writable
-from inertia.core.errors import InertiaError, InertiaWarning, ValidationError
+
+# re-exported: command modules written before inertia.cli.console import these names from here
+from inertia.cli.console import STREAM_SUFFIXES, check_output, console, err_console, err_line, say  # noqa: F401
+from inertia.core.errors import InertiaError, InertiaWarning
+
+if TYPE_CHECKING:
+    from typer import _click as click
 
 EXIT_ERROR = 1  # an inertia error or an OSError of the environment (no space, no permission): the input's fault
 EXIT_BUG = 70  # sysexits' EX_SOFTWARE: anything unexpected; click already uses 2 for a usage error
@@ -35,38 +40,53 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 # click's base of usage errors, wherever this typer takes click from (vendored since typer 0.2x, a dependency before)
 _ClickException: type[Exception] = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
-# wide enough that no table cell, path or message a file or a pipe receives is ever hard-wrapped
-_PIPE_WIDTH = 100_000
+# (module under inertia.cli, command group name, its one-line help): each module defines `app` (a typer.Typer)
+# whose help is the same line (a test checks); a module is imported only when its group runs, so that
+# `inertia --help` does not pay for what the groups import
+GROUPS: list[tuple[str, str, str]] = [
+    ("datasets", "datasets", "The data home ($INERTIA_DATA): list, fetch and verify the known datasets."),
+    ("orientation", "orientation", "Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark."),
+    ("body", "body", "Body model: stick figures, BVH export, virtual sensors from motion capture."),
+]
 
 
-class _Console(Console):
-    """A rich Console that leaves a closed pipe to :func:`main` (rich itself would exit with code 1)."""
+class _LazyGroup(TyperGroup):
+    """A command group listed by name and help; its module is imported when the group is run or completed."""
 
-    def on_broken_pipe(self) -> None:
-        self.quiet = True
-        raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+    def __init__(self, module: str, name: str, help: str) -> None:
+        super().__init__(name=name, help=help)
+        self._module = module
+        self._real: click.Command | None = None
+
+    def real(self) -> click.Command:
+        if self._real is None:
+            mod = importlib.import_module(f"inertia.cli.{self._module}")
+            self._real = typer.main.get_command(mod.app)
+            self._real.name = self.name
+        return self._real
+
+    def make_context(self, info_name: str | None, args: list[str], parent: click.Context | None = None,
+                     **extra: Any) -> click.Context:
+        return self.real().make_context(info_name, args, parent=parent, **extra)
 
 
-def _console(*, stderr: bool) -> Console:
-    c = _Console(stderr=stderr, soft_wrap=True)
-    if not c.is_terminal:
-        c.width = _PIPE_WIDTH
-    return c
+class _RootGroup(TyperGroup):
+    """The root command: its own commands plus the lazily imported :data:`GROUPS`."""
 
+    def __init__(self, **attrs: Any) -> None:
+        super().__init__(**attrs)
+        for module, name, text in GROUPS:
+            self.add_command(_LazyGroup(module, name, text), name)
 
-console = _console(stderr=False)
-err_console = _console(stderr=True)
 
 app = typer.Typer(
     name="inertia",
     help="Inertial human-motion analysis (Giuberti 2014 and beyond).",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
+    cls=_RootGroup,
 )
-
-# (module under inertia.cli, command group name): each module defines `app` (a typer.Typer)
-GROUPS: list[tuple[str, str]] = [("datasets", "datasets"), ("orientation", "orientation"), ("body", "body")]
 
 
 class _Session:
@@ -77,26 +97,6 @@ class _Session:
 
 def _debug_requested() -> bool:
     return _Session.debug or os.environ.get("INERTIA_DEBUG", "").strip().lower() in ("1", "true", "yes", "on")
-
-
-def say(text: str, *, style: str | None = None) -> None:
-    """Print ``text`` on stdout literally (a ``[`` in a path is not rich markup) and never hard-wrapped."""
-    console.print(text, markup=False, style=style)
-
-
-STREAM_SUFFIXES = (".npz", ".parquet")  # what SensorStream.save writes
-
-
-def check_output(path: Path, option: str = "--out", *, suffixes: Sequence[str] | None = None) -> Path:
-    """Check the output ``path`` given to ``option`` before any work: its folder exists and is writable.
-
-    ``suffixes`` (e.g. ``(".npz", ".parquet")``) also checks the file name's suffix. Raises
-    :class:`~inertia.core.errors.ValidationError` naming the option, the path and what to change.
-    """
-    check_writable(path, what=option)
-    if suffixes is not None and path.suffix not in suffixes:
-        raise ValidationError(f"{option} {str(path)!r}: the file name must end in {' or '.join(suffixes)}")
-    return path
 
 
 def _version(value: bool) -> None:
@@ -137,15 +137,6 @@ def demo(
     demo_cmd.run(out)
 
 
-def _register_groups() -> None:
-    for module, name in GROUPS:
-        mod = importlib.import_module(f"inertia.cli.{module}")
-        app.add_typer(mod.app, name=name)
-
-
-_register_groups()
-
-
 # --- warnings: one clean line each ------------------------------------------------------------------------------
 
 class _WarningLines:
@@ -167,12 +158,12 @@ class _WarningLines:
         self.counts[text] += 1
         if self.counts[text] == 1:
             where = f" [{filename}:{lineno}]" if _debug_requested() else ""
-            _err_line(f"warning: {text}{where}")
+            err_line(f"warning: {text}{where}")
 
     def summary(self) -> None:
         for text, n in self.counts.items():
             if n > 1:
-                _err_line(f"warning: {text} (repeated {n - 1:,} more times)")
+                err_line(f"warning: {text} (repeated {n - 1:,} more times)")
 
 
 @contextlib.contextmanager
@@ -187,10 +178,6 @@ def _clean_warnings() -> Iterator[_WarningLines]:
 
 
 # --- the way out: one line per error ----------------------------------------------------------------------------
-
-def _err_line(text: str) -> None:
-    err_console.print(text, markup=False, highlight=False)
-
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).splitlines())
@@ -208,7 +195,7 @@ def _named_files(argv: Sequence[str]) -> list[str]:
 
 def _command_words(argv: Sequence[str]) -> str:
     words = ["inertia"]
-    groups = {name for _, name in GROUPS}
+    groups = {name for _, name, _ in GROUPS}
     for arg in argv:
         if arg.startswith("-"):
             continue
@@ -322,13 +309,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         if exc is not None and _debug_requested():
             traceback.print_exception(exc, file=sys.stderr)
         if message is not None:
-            _err_line(message)
+            err_line(message)
         sys.stdout.flush()
     except BrokenPipeError:
         _silence_stdout()
         code = 0
     except KeyboardInterrupt:
-        _err_line("interrupted")
+        err_line("interrupted")
         code = EXIT_INTERRUPTED
     raise SystemExit(code)
 

@@ -10,7 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark.",
-                  no_args_is_help=True)
+                  no_args_is_help=True, add_completion=False)
 
 
 @app.command()
@@ -49,7 +49,7 @@ def benchmark(
     trial: Annotated[list[str] | None, typer.Option("--trial", help="Only this trial (repeatable).")] = None,
 ) -> None:
     """Run every method on BROAD (and RepoIMU), print the table, write the JSON."""
-    from inertia.cli.main import check_output, console, err_console, say
+    from inertia.cli.console import check_output, console, err_console, say
     from inertia.core.atomic import write_text
     from inertia.orientation.benchmark import run_benchmark
 

@@ -1,0 +1,105 @@
+"""What every command module shares: the two rich consoles, literal printing, output checks, progress bars.
+
+Command modules import from here, never from :mod:`inertia.cli.main` (which imports them to run them). This
+module imports nothing heavy: rich's progress module is imported only when a bar is made.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rich.console import Console
+
+from inertia.core.atomic import check_writable
+from inertia.core.errors import ValidationError
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
+
+# wide enough that no table cell, path or message a file or a pipe receives is ever hard-wrapped
+_PIPE_WIDTH = 100_000
+
+STREAM_SUFFIXES = (".npz", ".parquet")  # what SensorStream.save writes
+
+
+class _Console(Console):
+    """A rich Console that leaves a closed pipe to :func:`inertia.cli.main.main` (rich itself would exit 1)."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+
+
+def _console(*, stderr: bool) -> Console:
+    c = _Console(stderr=stderr, soft_wrap=True)
+    if not c.is_terminal:
+        c.width = _PIPE_WIDTH
+    return c
+
+
+console = _console(stderr=False)  # results: tables, JSON, "wrote ..."
+err_console = _console(stderr=True)  # everything else: progress, warnings, errors
+
+
+def say(text: str, *, style: str | None = None) -> None:
+    """Print ``text`` on stdout literally (a ``[`` in a path is not rich markup) and never hard-wrapped."""
+    console.print(text, markup=False, style=style)
+
+
+def err_line(text: str) -> None:
+    """Print ``text`` on stderr literally, as one line."""
+    err_console.print(text, markup=False, highlight=False)
+
+
+def check_output(path: Path, option: str = "--out", *, suffixes: Sequence[str] | None = None) -> Path:
+    """Check the output ``path`` given to ``option`` before any work: its folder exists and is writable.
+
+    ``suffixes`` (e.g. ``(".npz", ".parquet")``) also checks the file name's suffix. Raises
+    :class:`~inertia.core.errors.ValidationError` naming the option, the path and what to change.
+    """
+    check_writable(path, what=option)
+    if suffixes is not None and path.suffix not in suffixes:
+        raise ValidationError(f"{option} {str(path)!r}: the file name must end in {' or '.join(suffixes)}")
+    return path
+
+
+def count_bar() -> Progress:
+    """A progress bar on stderr for a job of counted steps: ``label ━━━━━━ 12/40 0:00:07 0:00:16``.
+
+    Use it as a context manager; the bar stays on screen when the job ends (a record of what ran). On a
+    stderr that is not a terminal (a log file, a pipe) rich draws it once at the end instead of animating it.
+    """
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TimeRemainingColumn(), console=err_console, transient=False)
+
+
+@contextmanager
+def counted(label: str, total: int | None = None) -> Iterator[Callable[[int, int], None]]:
+    """A counted progress bar on stderr, as a ``progress(done, total)`` callback for the library.
+
+    Yields the callback: each call moves the bar to ``done`` of ``total`` steps (``total`` may change on the way,
+    e.g. once the library knows how many steps there are).
+    """
+    from rich.markup import escape
+
+    with count_bar() as bar:
+        task = bar.add_task(escape(label), total=total)
+
+        def progress(done: int, n: int) -> None:
+            bar.update(task, completed=done, total=n)
+
+        yield progress
