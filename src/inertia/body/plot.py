@@ -15,6 +15,7 @@ Every file written here (:func:`save_figure`, :func:`animate`, :func:`render_dem
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -26,8 +27,8 @@ from inertia.body.skeleton import Skeleton
 from inertia.core.atomic import atomic_path, check_writable
 from inertia.core.errors import ValidationError
 
-__all__ = ["TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "check_animation_path", "check_figure_path", "plot_pose",
-           "plot_poses", "render_demo", "save_figure"]
+__all__ = ["GIF_MAX_FPS", "TRUTH_COLOR", "ESTIMATE_COLOR", "animate", "check_animation_path", "check_figure_path",
+           "gif_durations_ms", "plot_pose", "plot_poses", "render_demo", "save_figure"]
 
 TRUTH_COLOR = "red"
 ESTIMATE_COLOR = "green"
@@ -183,8 +184,36 @@ def check_animation_path(path: str | PathLike[str]) -> Path:
     return path
 
 
+GIF_MAX_FPS = 50.0  # GIF delays are whole 10 ms steps, and browsers slow a delay under 20 ms down to 100 ms
+
+
+def gif_durations_ms(n_frames: int, fps: float) -> list[int]:
+    """Per-frame delays (ms, each a multiple of 10) of ``n_frames`` GIF frames shown at ``fps`` frames per second.
+
+    A GIF stores each delay in whole centiseconds, so a constant ``1000 / fps`` ms cannot be stored for most
+    rates (15 fps would be 60 ms, playing 11 % fast). Instead frame ``i`` ends at ``(i + 1) / fps`` s rounded to
+    10 ms: the delays alternate between neighbouring multiples of 10 ms (60 and 70 ms at 15 fps) and their sum
+    stays within 5 ms of ``n_frames / fps``, however long the animation.
+    """
+    ends_cs = np.rint(np.arange(1, n_frames + 1) * (100.0 / fps)).astype(np.int64)
+    return [int(d) * 10 for d in np.diff(ends_cs, prepend=0)]
+
+
+def _check_gif_fps(fps: float, *, rate: float, stride: int, fps_given: bool) -> None:
+    if fps <= GIF_MAX_FPS:
+        return
+    if fps_given:
+        raise ValidationError(f"a GIF plays at most {GIF_MAX_FPS:g} frames per second, got fps={fps:g}: "
+                              "pass a lower fps, or write an .mp4")
+    need = int(np.ceil(rate / GIF_MAX_FPS))
+    raise ValidationError(f"a GIF plays at most {GIF_MAX_FPS:g} frames per second, but a {rate:g} Hz motion drawn "
+                          f"with stride {stride} would play {fps:g}: draw fewer frames "
+                          f"(stride={need} or more, CLI --stride {need}), or write an .mp4")
+
+
 def _gif_writer(fps: float) -> Any:
-    """Pillow's GIF writer, told the format: the atomic temporary name ends in ``.tmp``, not ``.gif``."""
+    """Pillow's GIF writer, told the format (the atomic temporary name ends in ``.tmp``, not ``.gif``) and the
+    delays of :func:`gif_durations_ms` (matplotlib's own writer truncates ``1000 / fps`` to 10 ms)."""
     from matplotlib import animation
 
     class _GifWriter(animation.PillowWriter):
@@ -192,7 +221,7 @@ def _gif_writer(fps: float) -> Any:
             if not self._frames:  # drawing failed before the first frame: let that error through
                 return
             self._frames[0].save(self.outfile, format="GIF", save_all=True, append_images=self._frames[1:],
-                                 duration=int(1000 / self.fps), loop=0)
+                                 duration=gif_durations_ms(len(self._frames), self.fps), loop=0)
 
     return _GifWriter(fps=fps)
 
@@ -209,11 +238,15 @@ def animate(
     draw_root: bool = False,
     follow: bool = True,
     dpi: float = 72,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Animate ``(n_frames, n_segments, 3)`` positions (m) to ``path``: ``.gif`` with Pillow, ``.mp4`` only when
     ``ffmpeg`` is installed (else :class:`ValidationError` saying so). ``estimate`` adds a green figure over the red
-    truth. ``stride`` keeps every k-th frame; ``fps`` defaults to ``rate / stride`` (real time). ``follow`` keeps the
-    figure centred on its root. Returns the path written."""
+    truth. ``stride`` keeps every k-th frame (``ceil(n_frames / stride)`` frames are written); ``fps`` defaults to
+    ``rate / stride`` (real time; a GIF's delays sum to the duration within 5 ms, see :func:`gif_durations_ms`,
+    and a GIF plays at most :data:`GIF_MAX_FPS` frames per second). ``follow`` keeps the figure centred on its
+    root. ``progress(done, total)`` is called as frames are drawn, and with ``(total, total)`` once the file is
+    written. Returns the path written."""
     from matplotlib import animation
 
     path = Path(path)
@@ -229,10 +262,12 @@ def animate(
         if hz is not None and not (isinstance(hz, int | float | np.number) and np.isfinite(hz) and hz > 0):
             raise ValidationError(f"{name} must be a positive number of Hz, got {hz!r}")
     check_animation_path(path)
+    play_fps = float(fps or rate / stride)
     if path.suffix.lower() == ".mp4":
-        writer: Any = animation.FFMpegWriter(fps=fps or rate / stride, extra_args=["-f", "mp4"])
+        writer: Any = animation.FFMpegWriter(fps=play_fps, extra_args=["-f", "mp4"])
     else:
-        writer = _gif_writer(fps or rate / stride)
+        _check_gif_fps(play_fps, rate=rate, stride=int(stride), fps_given=fps is not None)
+        writer = _gif_writer(play_fps)
     frames = range(0, p.shape[0], int(stride))
     fig, ax = _axes3d(figsize=(4, 4))
     allp = p if e is None else np.concatenate([p, e], axis=1)
@@ -261,8 +296,13 @@ def animate(
         return arts
 
     anim = animation.FuncAnimation(fig, draw, frames=list(frames), blit=False)
+    n = len(frames)
+    # matplotlib calls back with the index of the frame about to be grabbed: that many are done
+    step = None if progress is None else (lambda i, _total: progress(i, n))
     with atomic_path(path) as tmp:
-        anim.save(str(tmp), writer=writer, dpi=dpi)
+        anim.save(str(tmp), writer=writer, dpi=dpi, progress_callback=step)
+    if progress is not None:
+        progress(n, n)
     return path
 
 

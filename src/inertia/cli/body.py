@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from inertia.cli.console import STREAM_SUFFIXES, check_output, say
+from inertia.cli.console import STREAM_SUFFIXES, check_output, counted, say
 from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
@@ -50,17 +50,21 @@ def animate(
     file: BvhFile,
     out: Annotated[Path, typer.Option("--out", help="GIF (or MP4 when ffmpeg is present) to write.")] = Path(
         "motion.gif"),
-    stride: Annotated[int, typer.Option("--stride", min=1, help="Draw every STRIDE-th frame.")] = 2,
+    stride: Annotated[int, typer.Option("--stride", min=1, help="Draw every STRIDE-th frame (a GIF plays at most "
+                                                                "50 frames/s).")] = 2,
 ) -> None:
-    """Animate FILE as a stick figure."""
+    """Animate FILE as a stick figure (metres, Z up), in real time: rate / STRIDE frames per second."""
     from inertia.body.motion import Motion
     from inertia.body.plot import animate as animate_motion
     from inertia.body.plot import check_animation_path
 
     _check_out(out, check_animation_path)
     m = Motion.from_bvh(file)
-    path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride)
-    say(f"wrote {path} ({m.n_frames} frames at {m.rate:g} Hz, every {stride})")
+    n = len(range(0, m.n_frames, stride))
+    with counted(f"drawing {out.name}", n) as progress:
+        path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride, progress=progress)
+    say(f"wrote {path}: {n} frames (every {stride} of {m.n_frames} at {m.rate:g} Hz), {n * stride / m.rate:.2f} s "
+        f"at {m.rate / stride:g} frames/s")
 
 
 @app.command()
