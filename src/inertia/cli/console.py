@@ -68,6 +68,17 @@ def check_output(path: Path, option: str = "--out", *, suffixes: Sequence[str] |
     return path
 
 
+def positive_hz(value: float | None) -> float | None:
+    """A typer callback: a rate option must be a finite number of Hz above 0 (click's message names the flag)."""
+    import math
+
+    import typer
+
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise typer.BadParameter(f"must be a finite number of Hz above 0, got {value:g}")
+    return value
+
+
 def count_bar() -> Progress:
     """A progress bar on stderr for a job of counted steps: ``label ━━━━━━ 12/40 0:00:07 0:00:16``.
 

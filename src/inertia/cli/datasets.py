@@ -1,10 +1,14 @@
-"""``inertia datasets list | fetch NAME | verify [NAME]``: thin wrappers over :mod:`inertia.datasets`."""
+"""``inertia datasets list | fetch NAME | verify [NAME]``: thin wrappers over :mod:`inertia.datasets`.
+
+These commands move and check files; they convert no sensor data (readers convert units and frames when a file is
+read: ``inertia info FILE``).
+"""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -20,14 +24,19 @@ from rich.progress import (
 )
 from rich.table import Table
 
+from inertia.cli.console import count_bar
+
+if TYPE_CHECKING:
+    from inertia.datasets.verify import VerifyReport
+
 app = typer.Typer(help="The data home ($INERTIA_DATA): list, fetch and verify the known datasets.",
-                  no_args_is_help=True, add_completion=False)
+                  no_args_is_help=True, add_completion=False, rich_markup_mode="markdown")
 
 HomeOpt = Annotated[Path | None, typer.Option("--home", help="Data home (default: $INERTIA_DATA or ~/inertia_data).")]
 
 
 def _consoles() -> tuple[Console, Console]:
-    from inertia.cli.main import console, err_console
+    from inertia.cli.console import console, err_console
 
     return console, err_console
 
@@ -35,7 +44,11 @@ def _consoles() -> tuple[Console, Console]:
 @app.command("list")
 def list_cmd(home: HomeOpt = None,
              json_out: Annotated[bool, typer.Option("--json", help="Print the registry as JSON.")] = False) -> None:
-    """Every known dataset: whether it is in the data home, where it came from, rate and license."""
+    """Every known dataset: whether it is in the data home, where it came from, rate and license.
+
+    Reads the registry and the data home's folders. Writes nothing; the rate is the dataset's nominal sampling
+    rate in Hz as published (its files keep their own units until a reader converts them to SI).
+    """
     from inertia.datasets import REGISTRY, data_home
     from inertia.datasets.verify import laid_out_from
 
@@ -99,7 +112,11 @@ def fetch(
         "--lenient", help="Lay out even if files differ from the current MANIFEST.sha256 (noted).")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
-    """Download the public original of NAME into the data home (resumable, verified, atomic)."""
+    """Download the public original of NAME into the data home (resumable, verified, atomic).
+
+    Reads an archive (the public URL, --url, or --base-url). Writes the dataset's files as published, bytes
+    unchanged (no unit or frame conversion), plus MANIFEST.sha256 and SOURCE.md; sizes are in bytes.
+    """
     from inertia.datasets import FetchProgress
     from inertia.datasets import fetch as do_fetch
 
@@ -143,11 +160,12 @@ def verify(
     no_checksums: Annotated[bool, typer.Option(
         "--no-checksums", help="Compare file lists and counts only; do not hash contents.")] = False,
 ) -> None:
-    """Check datasets against MANIFEST.sha256 and the documented counts; say which variant each is."""
-    from inertia.datasets import verify as do_verify
+    """Check datasets against MANIFEST.sha256 and the documented counts; say which variant each is.
 
+    Reads the data home's files (sha256 of each, unless --no-checksums). Writes nothing; times are in s.
+    """
     console, _ = _consoles()
-    report = do_verify(name, home, checksums=not no_checksums)
+    report = _verify_with_bar(name, home, checksums=not no_checksums)
     if json_out:
         console.print_json(report.to_json())
     else:
@@ -182,3 +200,20 @@ def verify(
                 console.print(f"[yellow]{r.name}:[/] {escape(n)}")
     if not report.ok:
         raise typer.Exit(code=1)
+
+
+def _verify_with_bar(name: str | None, home: Path | None, *, checksums: bool) -> VerifyReport:
+    """:func:`inertia.datasets.verify`, one dataset at a time under a counted progress bar on stderr."""
+    from inertia.datasets import REGISTRY, data_home, get
+    from inertia.datasets.verify import VerifyReport, verify_dataset
+
+    names = list(REGISTRY) if name is None else [get(name).name]
+    reports = []
+    with count_bar() as bar:
+        task = bar.add_task("verify", total=len(names))
+        for i, n in enumerate(names):
+            bar.update(task, completed=i, description=escape(f"verify {n}"))
+            reports.append(verify_dataset(n, home, checksums=checksums))
+        bar.update(task, completed=len(names), description="verify")
+    return VerifyReport(home=str(data_home(home)), checksums=checksums, datasets=reports,
+                        requested=None if name is None else names)

@@ -86,6 +86,7 @@ app = typer.Typer(
     add_completion=True,
     pretty_exceptions_enable=False,
     cls=_RootGroup,
+    rich_markup_mode="markdown",  # help texts keep [w, x, y, z] literally and join wrapped lines
 )
 
 
@@ -121,7 +122,13 @@ def info(
     file: Annotated[Path, typer.Argument(help="A recording: .npz/.parquet stream, or any file a reader knows.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """What a recording holds: sensors, channels, units, rate, duration, labels."""
+    """What a recording holds: sensors, channels, units, rate, duration, labels.
+
+    Reads any file a reader knows and shows it as inertia holds it after the reader's one conversion to SI:
+    time in s, acc in m/s^2, gyr in rad/s, mag in uT (or a.u. where the file states no unit), baro in Pa,
+    positions in m, quaternions [w, x, y, z] (scalar first, sensor-to-world); each channel's frame (sensor,
+    world, segment) as the reader declares it. Writes nothing (--json prints the same summary as JSON).
+    """
     from inertia.cli import info as info_cmd
 
     info_cmd.run(file, json_out=json_out)
@@ -131,7 +138,12 @@ def info(
 def demo(
     out: Annotated[Path, typer.Option("--out", help="Folder for the demo's outputs.")] = Path("demo-output"),
 ) -> None:
-    """Run the demo on generated data and write its outputs to OUT."""
+    """Run the demo on generated data and write its outputs to OUT.
+
+    Reads nothing (no dataset needed). Writes figures (stick figures in metres, world Z up; a GIF), stream files
+    (.npz: time in s, acc m/s^2, gyr rad/s, mag uT, baro Pa, quat [w, x, y, z] sensor-to-world in a Z-up world),
+    orientation results as JSON (errors in degrees, names ending _deg) and demo.json listing every output.
+    """
     from inertia.cli import demo as demo_cmd
 
     demo_cmd.run(out)

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
+if TYPE_CHECKING:
+    from rich.progress import TaskID
+
+# run_benchmark's BROAD stages: vqf online/offline x 9D/6D, the madgwick grid, accel_inclination, throughput
+BROAD_STAGES = 7
+
 app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark.",
-                  no_args_is_help=True, add_completion=False)
+                  no_args_is_help=True, add_completion=False, rich_markup_mode="markdown")
 
 
 @app.command()
@@ -42,20 +48,30 @@ def estimate(
 
 @app.command()
 def benchmark(
-    broad: Annotated[Path, typer.Option("--broad", help="BROAD folder (its root or data_mat/).")],
-    json_out: Annotated[Path, typer.Option("--json", help="Write the full result JSON here.")],
-    repoimu: Annotated[Path | None, typer.Option("--repoimu", help="RepoIMU folder (T-stick part).")] = None,
+    broad: Annotated[Path, typer.Option("--broad", help="BROAD folder (its root or data_mat/): .mat trials.")],
+    json_out: Annotated[Path, typer.Option("--json", help="Write the full result JSON here (RMSE in degrees, "
+                                                          "throughput in samples/s).")],
+    repoimu: Annotated[Path | None, typer.Option("--repoimu", help="RepoIMU folder (T-stick part: .csv "
+                                                                   "trials).")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Small grids (smoke test).")] = False,
     trial: Annotated[list[str] | None, typer.Option("--trial", help="Only this trial (repeatable).")] = None,
 ) -> None:
-    """Run every method on BROAD (and RepoIMU), print the table, write the JSON."""
-    from inertia.cli.console import check_output, console, err_console, say
+    """Run every method on BROAD (and RepoIMU), print the table, write the JSON.
+
+    Reads BROAD's .mat trials (acc m/s^2, gyr rad/s, mag uT in the sensor frame; the optical reference as
+    quaternions [w, x, y, z], sensor-to-world, world ENU) and, with --repoimu, RepoIMU's T-stick CSVs (acc
+    m/s^2, gyr rad/s, mag a.u.; Vicon quaternions [w, x, y, z], sensor-to-marker-world, aligned once as the
+    JSON's rule says). Writes the JSON and prints tables of RMSE in degrees with BROAD's error metrics
+    (q_err = q_est * q_ref^-1 in the world frame: total 2 acos|w|, inclination, heading) and throughput in
+    samples/s. Every estimate is 9D (with mag) or 6D (heading unobservable: compared on inclination).
+    """
+    from inertia.cli.console import check_output, console, say
     from inertia.core.atomic import write_text
     from inertia.orientation.benchmark import run_benchmark
 
     check_output(json_out, "--json")
-    res = run_benchmark(broad, repoimu_dir=repoimu, quick=quick, trials=trial or None,
-                        progress=lambda m: err_console.print(m, style="dim", markup=False))
+    with _StageBar(repoimu is not None) as stage:
+        res = run_benchmark(broad, repoimu_dir=repoimu, quick=quick, trials=trial or None, progress=stage)
     write_text(json_out, res.to_json())
     table = Table("method", "setting", "dims", "all total", "all incl", "undist. total", "dist. total",
                   "samples/s", title=f"BROAD, {len(res.trials)} trials (RMSE, deg)")
@@ -82,3 +98,47 @@ def benchmark(
         console.print(rt)
     say(f"wall time {res.wall_time_s:.1f} s; RepoIMU: {res.repoimu.get('status')} "
         f"{res.repoimu.get('reason', '')}; JSON -> {json_out}")
+
+
+class _StageBar:
+    """The benchmark's stage messages as counted bars on stderr: BROAD's stages, then RepoIMU's trials.
+
+    :func:`~inertia.orientation.benchmark.run_benchmark` reports a message as each stage starts, without a count:
+    the :data:`BROAD_STAGES` BROAD stages (``vqf online 9D`` ... ``throughput``), then ``repoimu: ...`` once and
+    ``repoimu <trial>`` per RepoIMU trial (how many is known only at the end). A stage that starts ends the one
+    before it.
+    """
+
+    def __init__(self, with_repoimu: bool) -> None:
+        from inertia.cli.console import count_bar
+
+        self._bar = count_bar()
+        self._broad = self._bar.add_task("BROAD", total=BROAD_STAGES)
+        self._repo = self._bar.add_task("RepoIMU T-stick", total=None, visible=with_repoimu, start=False)
+        self._seen = {self._broad: 0, self._repo: 0}
+
+    def __enter__(self) -> _StageBar:
+        self._bar.__enter__()
+        return self
+
+    def __call__(self, message: str) -> None:
+        if not message.startswith("repoimu"):
+            self._start(self._broad, f"BROAD: {message}")
+            return
+        self._bar.update(self._broad, completed=BROAD_STAGES, description="BROAD")
+        self._bar.start_task(self._repo)  # its clock starts with its first stage
+        if message.startswith("repoimu:"):  # the set-up before the trials
+            self._bar.update(self._repo, description=escape(f"RepoIMU T-stick{message.removeprefix('repoimu')}"))
+        else:
+            self._start(self._repo, f"RepoIMU {message.removeprefix('repoimu ')}")
+
+    def _start(self, task: TaskID, label: str) -> None:
+        self._seen[task] += 1
+        self._bar.update(task, completed=self._seen[task] - 1, description=escape(label))
+
+    def __exit__(self, *exc: object) -> None:
+        if exc[0] is None:  # every stage done
+            self._bar.update(self._broad, completed=BROAD_STAGES, description="BROAD")
+            n = self._seen[self._repo]
+            self._bar.update(self._repo, completed=n, total=n, description="RepoIMU T-stick")
+        self._bar.__exit__(*exc)
