@@ -77,7 +77,7 @@ def animate(
     _check_out(out, check_animation_path)
     m = Motion.from_bvh(file)
     n = len(range(0, m.n_frames, stride))
-    with counted(f"drawing {out.name}", n) as progress:
+    with counted(f"drawing {out.name}") as progress:
         path = animate_motion(m.skeleton, m.positions, out, rate=m.rate, stride=stride, progress=progress)
     say(f"wrote {path}: {n} frames (every {stride} of {m.n_frames} at {m.rate:g} Hz), {n * stride / m.rate:.2f} s "
         f"at {m.rate / stride:g} frames/s")

@@ -99,18 +99,27 @@ def count_bar() -> Progress:
 
 
 @contextmanager
-def counted(label: str, total: int | None = None) -> Iterator[Callable[[int, int], None]]:
+def counted(label: str) -> Iterator[Callable[[int, int], None]]:
     """A counted progress bar on stderr, as a ``progress(done, total)`` callback for the library.
 
-    Yields the callback: each call moves the bar to ``done`` of ``total`` steps (``total`` may change on the way,
-    e.g. once the library knows how many steps there are).
+    Yields the callback: each call moves the bar to ``done`` of ``total`` steps. The bar appears with the first
+    call, so that a job refused before its first step (a bad input) prints its error alone.
     """
     from rich.markup import escape
 
-    with count_bar() as bar:
-        task = bar.add_task(escape(label), total=total)
+    bar: Progress | None = None
+    task = None
 
-        def progress(done: int, n: int) -> None:
-            bar.update(task, completed=done, total=n)
+    def progress(done: int, total: int) -> None:
+        nonlocal bar, task
+        if bar is None:
+            bar = count_bar()
+            bar.start()
+            task = bar.add_task(escape(label), total=total)
+        bar.update(task, completed=done, total=total)  # type: ignore[arg-type]
 
+    try:
         yield progress
+    finally:
+        if bar is not None:
+            bar.stop()

@@ -156,7 +156,8 @@ def resolve_urls(name: str, url: str | Sequence[str] | Mapping[str, str] | None 
     if isinstance(url, str):
         if len(keys) != 1:
             raise FetchError(f"dataset {name!r} has {len(keys)} archives ({', '.join(keys)}): give one URL per "
-                             "archive (a list in that order, or {key: url})")
+                             "archive (url=[...] in that order, or {key: url}; CLI --url once per archive, or "
+                             "--url KEY=URL)")
         given = {keys[0]: url}
     elif isinstance(url, Mapping):
         unknown = set(url) - set(keys)
@@ -166,7 +167,8 @@ def resolve_urls(name: str, url: str | Sequence[str] | Mapping[str, str] | None 
     elif url is not None:
         urls = list(url)
         if len(urls) > len(keys):
-            raise FetchError(f"dataset {name!r} has {len(keys)} archive(s) ({', '.join(keys)}), got {len(urls)} URLs")
+            raise FetchError(f"dataset {name!r} has {len(keys)} archive(s) ({', '.join(keys)}), got {len(urls)} URLs "
+                             "(CLI: one --url per archive, in that order)")
         given = dict(zip(keys, urls, strict=False))
     base = base_url or os.environ.get(BASE_URL_ENV) or None
     out: dict[str, str] = {}
@@ -270,7 +272,8 @@ def _download(dataset: str, source: Source, url: str, part: Path, *, expected_si
                 attempt += 1
                 continue
             raise FetchError(f"{url} is unreachable ({getattr(exc, 'reason', exc)}). Give a mirror or a local copy: "
-                             f"url=..., ${BASE_URL_ENV}, or $INERTIA_FETCH_URL_{_env_key(dataset)}") from exc
+                             "url=URL or base_url=MIRROR (CLI --url URL or --base-url MIRROR), "
+                             f"${BASE_URL_ENV}, or $INERTIA_FETCH_URL_{_env_key(dataset)}") from exc
         with resp:
             status = getattr(resp, "status", None) or 200
             etag, last_modified = resp.headers.get("ETag"), resp.headers.get("Last-Modified")
@@ -734,7 +737,8 @@ def fetch(name: str, home: str | PathLike[str] | None = None, *,
     """
     spec = get(name)
     if (size is not None or sha256 is not None) and len(spec.sources) != 1:
-        raise FetchError(f"size=/sha256= need a one-archive dataset; {name!r} has {len(spec.sources)} archives")
+        raise FetchError(f"size=/sha256= (CLI --size/--sha256) need a one-archive dataset; {name!r} has "
+                         f"{len(spec.sources)} archives")
     if not isinstance(lock_timeout, int | float) or math.isnan(lock_timeout) or lock_timeout < 0:
         raise ValidationError(f"lock_timeout must be seconds >= 0 (or math.inf), not {lock_timeout!r}")
     limits = bounds(name)

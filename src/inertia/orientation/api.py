@@ -70,7 +70,7 @@ def _find_sensor(stream: SensorStream, sensor: str | None) -> str:
     if len(cands) != 1:
         raise ValidationError(
             f"pick the sensor: {'several' if cands else 'no'} sensors with .gyr/.acc channels "
-            f"({', '.join(cands) or 'none'}); pass sensor=NAME"
+            f"({', '.join(cands) or 'none'}); name one (sensor=NAME, CLI --sensor NAME)"
         )
     return cands[0]
 
@@ -195,7 +195,8 @@ def estimate_orientation(
         raise ValidationError(f"unknown orientation method {method!r}; known: {', '.join(METHODS)}")
     opts = _method_params(method, params, {"offline": offline, "beta": beta, "variant": variant, "backend": backend})
     if stream.rate is None:
-        raise ValidationError("estimate_orientation needs a regular stream (rate set); resample() it first")
+        raise ValidationError("estimate_orientation needs a regular stream (rate set): resample it first "
+                              "(stream.resample(RATE_HZ), CLI --resample HZ)")
     if stream.n == 0:
         raise ValidationError("estimate_orientation: the stream has no samples (n = 0); nothing to estimate")
     sensor = _find_sensor(stream, sensor)
