@@ -43,7 +43,7 @@ def test_fetch_then_verify(env):
         assert "laid out at" in out and "recorded as first download" in out and "dsads [uci] download" in out
     assert (env / "dsads" / "MANIFEST.sha256").is_file()
     res = runner.invoke(app, ["datasets", "verify", "dsads", "--json"])
-    rep = json.loads(res.output)
+    rep = json.loads(res.stdout)  # the progress bar is on stderr
     assert rep["datasets"][0]["manifest"]["status"] == "ok"
     assert rep["datasets"][0]["variant"] is None and res.exit_code == 1  # a toy archive is no known variant
     res = runner.invoke(app, ["datasets", "verify", "broad"])
