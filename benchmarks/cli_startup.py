@@ -2,7 +2,7 @@
 
 Each command runs in a fresh interpreter ``--repeat`` times (default 10, as hyperfine would); the best wall time
 counts (the least disturbed by other processes on the machine), the median is shown beside it; beside the
-plain interpreter, the floor of a typer app with rich help (importing typer and its rich help formatter). The budget is
+plain interpreter, the floor of a typer app (importing typer), and with typer's rich help formatter. The budget is
 0.3 s for ``inertia --help`` and ``inertia --version``. ``imported`` says whether scipy, matplotlib, numpy,
 pandas or pyarrow are imported by ``import inertia.cli.main`` (they must not be). Run:
 ``python benchmarks/cli_startup.py [--repeat N]``; it uses the Python that runs it and the ``inertia`` it imports.
@@ -25,7 +25,8 @@ HEAVY = ("scipy", "matplotlib", "numpy", "pandas", "pyarrow")
 
 COMMANDS: dict[str, list[str]] = {
     "python -c pass": ["-c", "pass"],
-    # the floor of any typer app with rich help: what inertia adds is the difference
+    # the floor of any typer app (plain help): what inertia adds is the difference; rich's help formatter on top
+    "import typer": ["-c", "import typer.main"],
     "import typer, rich help": ["-c", "import typer.main, typer.rich_utils"],
     "inertia --version": ["-m", "inertia", "--version"],
     "inertia --help": ["-m", "inertia", "--help"],

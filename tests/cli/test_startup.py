@@ -92,3 +92,19 @@ def test_shell_completion_reaches_into_lazy_groups(tmp_path, words, cword, expec
                    env={"_INERTIA_COMPLETE": "complete_bash", "COMP_WORDS": words, "COMP_CWORD": str(cword)})
     assert r.returncode == 0, r.stderr
     assert sorted(r.stdout.split()) == sorted(expected)
+
+
+def test_version_starts_without_rich(tmp_path):
+    code = ("import sys\nfrom inertia.cli.main import main\n"
+            "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+            "print('rich loaded:', 'rich' in sys.modules, file=sys.stderr)")
+    r = run_python(tmp_path, "-c", code)
+    assert r.returncode == 0 and r.stdout == f"inertia {cli_main.inertia.__version__}\n"
+    assert r.stderr.splitlines()[-1] == "rich loaded: False"
+
+
+def test_the_consoles_are_made_once_and_shared():
+    from inertia.cli import console as shared
+
+    assert cli_main.console is shared.console and cli_main.err_console is shared.err_console
+    assert shared.console is not shared.err_console and shared.err_console.stderr

@@ -17,7 +17,7 @@ from inertia.cli.console import STREAM_SUFFIXES, check_output, counted, positive
 from inertia.core.errors import ValidationError
 
 app = typer.Typer(help="Body model: stick figures, BVH export, virtual sensors from motion capture.",
-                  no_args_is_help=True, add_completion=False, rich_markup_mode="markdown")
+                  no_args_is_help=True, add_completion=False, rich_markup_mode=None)
 
 BvhFile = Annotated[Path, typer.Argument(help="A BVH motion file (e.g. a Bandai-Namco motion): its units (cm, "
                                               "degrees) and Y-up world are converted at load to metres, Z up.")]

@@ -1,7 +1,8 @@
 """What every command module shares: the two rich consoles, literal printing, output checks, progress bars.
 
 Command modules import from here, never from :mod:`inertia.cli.main` (which imports them to run them). This
-module imports nothing heavy: rich's progress module is imported only when a bar is made.
+module imports nothing heavy: rich itself is imported when a console is first used, its progress module when a bar
+is made.
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rich.console import Console
-
 from inertia.core.atomic import check_writable
 from inertia.core.errors import ValidationError
 
 if TYPE_CHECKING:
+    from rich.console import Console
     from rich.progress import Progress
 
 # wide enough that no table cell, path or message a file or a pipe receives is ever hard-wrapped
@@ -26,34 +26,46 @@ _PIPE_WIDTH = 100_000
 
 STREAM_SUFFIXES = (".npz", ".parquet")  # what SensorStream.save writes
 
-
-class _Console(Console):
-    """A rich Console that leaves a closed pipe to :func:`inertia.cli.main.main` (rich itself would exit 1)."""
-
-    def on_broken_pipe(self) -> None:
-        self.quiet = True
-        raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+_CONSOLES = {"console": False, "err_console": True}  # name: on stderr
+"""``console`` (results: tables, JSON, "wrote ...") and ``err_console`` (progress, warnings, errors), made on
+first use (``from inertia.cli.console import console``), so that ``inertia --version`` does not import rich."""
 
 
-def _console(*, stderr: bool) -> Console:
+def _make_console(*, stderr: bool) -> Console:
+    from rich.console import Console
+
+    class _Console(Console):
+        """A rich Console that leaves a closed pipe to :func:`inertia.cli.main.main` (rich itself would exit 1)."""
+
+        def on_broken_pipe(self) -> None:
+            self.quiet = True
+            raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+
     c = _Console(stderr=stderr, soft_wrap=True)
     if not c.is_terminal:
         c.width = _PIPE_WIDTH
     return c
 
 
-console = _console(stderr=False)  # results: tables, JSON, "wrote ..."
-err_console = _console(stderr=True)  # everything else: progress, warnings, errors
+def __getattr__(name: str) -> Console:
+    if name in _CONSOLES:
+        made = globals()[name] = _make_console(stderr=_CONSOLES[name])
+        return made
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _get(name: str) -> Console:
+    return globals().get(name) or __getattr__(name)
 
 
 def say(text: str, *, style: str | None = None) -> None:
     """Print ``text`` on stdout literally (a ``[`` in a path is not rich markup) and never hard-wrapped."""
-    console.print(text, markup=False, style=style)
+    _get("console").print(text, markup=False, style=style)
 
 
 def err_line(text: str) -> None:
     """Print ``text`` on stderr literally, as one line."""
-    err_console.print(text, markup=False, highlight=False)
+    _get("err_console").print(text, markup=False, highlight=False)
 
 
 def check_output(path: Path, option: str = "--out", *, suffixes: Sequence[str] | None = None) -> Path:
@@ -95,7 +107,7 @@ def count_bar() -> Progress:
     )
 
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    TimeRemainingColumn(), console=err_console, transient=False)
+                    TimeRemainingColumn(), console=_get("err_console"), transient=False)
 
 
 @contextmanager

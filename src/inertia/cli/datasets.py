@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from inertia.datasets.verify import VerifyReport
 
 app = typer.Typer(help="The data home ($INERTIA_DATA): list, fetch and verify the known datasets.",
-                  no_args_is_help=True, add_completion=False, rich_markup_mode="markdown")
+                  no_args_is_help=True, add_completion=False, rich_markup_mode=None)
 
 HomeOpt = Annotated[Path | None, typer.Option("--home", help="Data home (default: $INERTIA_DATA or ~/inertia_data).")]
 

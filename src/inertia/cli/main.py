@@ -27,7 +27,7 @@ from typer.core import TyperGroup
 import inertia
 
 # re-exported: command modules written before inertia.cli.console import these names from here
-from inertia.cli.console import STREAM_SUFFIXES, check_output, console, err_console, err_line, say  # noqa: F401
+from inertia.cli.console import STREAM_SUFFIXES, check_output, err_line, say  # noqa: F401
 from inertia.core.errors import InertiaError, InertiaWarning
 
 if TYPE_CHECKING:
@@ -86,8 +86,17 @@ app = typer.Typer(
     add_completion=True,
     pretty_exceptions_enable=False,
     cls=_RootGroup,
-    rich_markup_mode="markdown",  # help texts keep [w, x, y, z] literally and join wrapped lines
+    rich_markup_mode=None,  # plain click help: starts without rich_utils, keeps [w, x, y, z] literally
 )
+
+
+def __getattr__(name: str) -> Any:
+    """``console`` and ``err_console``, still importable from here (they live in :mod:`inertia.cli.console`)."""
+    if name in ("console", "err_console"):
+        from inertia.cli import console as shared
+
+        return getattr(shared, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class _Session:
@@ -102,7 +111,7 @@ def _debug_requested() -> bool:
 
 def _version(value: bool) -> None:
     if value:
-        console.print(f"inertia {inertia.__version__}")
+        sys.stdout.write(f"inertia {inertia.__version__}\n")  # no console: --version starts without rich
         raise typer.Exit()
 
 

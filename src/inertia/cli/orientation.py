@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 BROAD_STAGES = 7
 
 app = typer.Typer(help="Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark.",
-                  no_args_is_help=True, add_completion=False)
+                  no_args_is_help=True, add_completion=False, rich_markup_mode=None)
 
 
 @app.command()
@@ -46,19 +46,7 @@ def estimate(
     say(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
 
 
-# rich markup (this group's help mode, which keeps estimate's <sensor>): "\\[" is a literal bracket
-BENCHMARK_HELP = (
-    "Run every method on BROAD (and RepoIMU), print the table, write the JSON.\n\n"
-    "Reads BROAD's .mat trials (acc m/s^2, gyr rad/s, mag uT in the sensor frame; the optical reference as "
-    "quaternions \\[w, x, y, z], sensor-to-world, world ENU) and, with --repoimu, RepoIMU's T-stick CSVs (acc "
-    "m/s^2, gyr rad/s, mag a.u.; Vicon quaternions \\[w, x, y, z], sensor-to-marker-world, aligned once as the "
-    "JSON's rule says). Writes the JSON and prints tables of RMSE in degrees with BROAD's error metrics "
-    "(q_err = q_est * q_ref^-1 in the world frame: total 2 acos|w|, inclination, heading) and throughput in "
-    "samples/s. Every estimate is 9D (with mag) or 6D (heading unobservable: compared on inclination)."
-)
-
-
-@app.command(help=BENCHMARK_HELP)
+@app.command()
 def benchmark(
     broad: Annotated[Path, typer.Option("--broad", help="BROAD folder (its root or data_mat/): .mat trials.")],
     json_out: Annotated[Path, typer.Option("--json", help="Write the full result JSON here (RMSE in degrees, "
@@ -68,7 +56,15 @@ def benchmark(
     quick: Annotated[bool, typer.Option("--quick", help="Small grids (smoke test).")] = False,
     trial: Annotated[list[str] | None, typer.Option("--trial", help="Only this trial (repeatable).")] = None,
 ) -> None:
-    """Run every method on BROAD (and RepoIMU), print the table, write the JSON (:data:`BENCHMARK_HELP`)."""
+    """Run every method on BROAD (and RepoIMU), print the table, write the JSON.
+
+    Reads BROAD's .mat trials (acc m/s^2, gyr rad/s, mag uT in the sensor frame; the optical reference as
+    quaternions [w, x, y, z], sensor-to-world, world ENU) and, with --repoimu, RepoIMU's T-stick CSVs (acc
+    m/s^2, gyr rad/s, mag a.u.; Vicon quaternions [w, x, y, z], sensor-to-marker-world, aligned once as the
+    JSON's rule says). Writes the JSON and prints tables of RMSE in degrees with BROAD's error metrics
+    (q_err = q_est * q_ref^-1 in the world frame: total 2 acos|w|, inclination, heading) and throughput in
+    samples/s. Every estimate is 9D (with mag) or 6D (heading unobservable: compared on inclination).
+    """
     from inertia.cli.console import check_output, console, say
     from inertia.core.atomic import write_text
     from inertia.orientation.benchmark import run_benchmark
