@@ -136,6 +136,8 @@ def test_layering_floors():
         "sensors": {"core", "sensors"},
         "datasets": {"core", "io", "body", "datasets"},
         "orientation": {"core", "io", "orientation"},
+        "interop": {"core", "interop"},
+        "batch": {"core", "io", "body", "datasets", "orientation", "batch"},
     }
     bad = []
     for pkg, ok in allowed.items():

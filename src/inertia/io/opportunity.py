@@ -30,11 +30,9 @@ track = the column name, label = the legend name).
 
 from __future__ import annotations
 
-import hashlib
 import re
-import warnings
-from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -42,22 +40,20 @@ from typing import Any
 import numpy as np
 
 from inertia.core import units
-from inertia.core.errors import DatasetError, FileFormatError, InertiaWarning, UnitError, ValidationError
+from inertia.core.errors import FileFormatError, UnitError, ValidationError
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_channels
+from inertia.io._quirks import Quirks
 from inertia.io._text import check_increasing, parse_numeric, read_text, require_integral, sniff_text
 
 __all__ = [
     "NOMINAL_RATE",
     "OpportunityColumn",
     "OpportunityColumns",
-    "OpportunityDatCheck",
     "can_read",
     "read_opportunity_column_names",
     "read_opportunity_dat",
     "read_opportunity_label_legend",
-    "read_opportunity_lfs_pointers",
-    "verify_opportunity_dat",
 ]
 
 NOMINAL_RATE = 30.0
@@ -156,8 +152,10 @@ def _sanitize(text: str) -> str:
     return re.sub(r"[^a-z0-9_\-]+", "_", text.lower()).strip("_") or "x"
 
 
-def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line: int) -> tuple[str, float]:
-    """(SI or declared unit, factor) such that ``value * factor`` is in that unit."""
+def _unit_of(raw_unit: str, formula: str, measure: str, quirks: Quirks, line: int, angvel: list[int]
+             ) -> tuple[str, float]:
+    """(SI or declared unit, factor) such that ``value * factor`` is in that unit; ``angvel`` collects the lines
+    of angular velocities stated in mm/s (one note for all of them)."""
     u = raw_unit.strip().lower()
     f = formula.replace(" ", "")
     scaled = "*1000" in f
@@ -168,7 +166,7 @@ def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line:
     if u in ("unknown", "none"):
         return ("1" if u == "none" else "a.u."), (1e-3 if scaled else 1.0)
     if u == "mm/s" and measure.startswith("AngVel"):
-        quirks.append(f"mm/s:{line}")
+        angvel.append(line)
         return "a.u.", (1e-3 if scaled else 1.0)
     if u.startswith("logical"):
         return "1", 1.0
@@ -176,7 +174,7 @@ def _unit_of(raw_unit: str, formula: str, measure: str, quirks: list[str], line:
     try:
         declared = units.normalize_unit(aliases.get(u, raw_unit.strip()))
     except UnitError:
-        quirks.append(f"column_names.txt line {line}: unknown unit {raw_unit!r}; kept as a.u.")
+        quirks.note(f"line {line}: unknown unit {raw_unit!r}; kept as a.u.", stacklevel=4)
         return "a.u.", 1.0
     si = units.si_unit_of(declared)
     return si, float(units.convert(1.0, declared, si))
@@ -214,7 +212,8 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
     """
     p = Path(path)
     text = read_text(p, encoding="latin-1")
-    quirks: list[str] = []
+    quirks = Quirks(p)
+    angvel: list[int] = []
     cols: list[OpportunityColumn] = []
     in_labels = False
     for lineno, raw in enumerate(text.split("\n"), start=1):
@@ -253,17 +252,15 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
         formula = mv.group(1) if mv else ""
         words = name.split()
         sensor, qty, comp, kind, frame = _map_sensor(words)
-        unit, factor = _unit_of(raw_unit, formula, words[-1], quirks, lineno)
+        unit, factor = _unit_of(raw_unit, formula, words[-1], quirks, lineno, angvel)
         cols.append(OpportunityColumn(number, name, "sensor", lineno, raw_unit=raw_unit, formula=formula,
                                       channel=f"{sensor}.{qty}", component=comp, kind=kind, frame=frame,
                                       unit=unit, factor=factor))
     if not cols:
         raise FileFormatError(p, "no 'Column:' lines found")
     # duplicate components inside a channel (KNIFE1/KNIFE2 say accX three times)
-    angvel = [q.split(":")[1] for q in quirks if q.startswith("mm/s:")]
-    quirks = [q for q in quirks if not q.startswith("mm/s:")]
     if angvel:
-        quirks.append(f"{len(angvel)} angular-velocity columns (lines {angvel[0]}-{angvel[-1]}) state the unit "
+        quirks.note(f"{len(angvel)} angular-velocity columns (lines {angvel[0]}-{angvel[-1]}) state the unit "
                       "'mm/s'; kept as a.u. (value / 1000 per their formula)")
     dup_notes: list[str] = []
     groups: dict[str, list[int]] = {}
@@ -282,15 +279,13 @@ def read_opportunity_column_names(path: str | PathLike[str]) -> OpportunityColum
             cols[i] = _replace(cols[i], component=c)
         dup_notes.append(f"{ch} (columns {cols[idx[0]].index}-{cols[idx[-1]].index})")
     if dup_notes:
-        quirks.append(f"{len(dup_notes)} accelerometers name their three columns 'accX' three times, taken as "
+        quirks.note(f"{len(dup_notes)} accelerometers name their three columns 'accX' three times, taken as "
                       f"x, y, z in column order: {', '.join(dup_notes)}")
     for ch, idx in groups.items():
         if len({cols[i].unit for i in idx}) > 1:
             i = idx[-1]
             raise FileFormatError(p, f"channel {ch} mixes units {sorted({cols[j].unit for j in idx})}",
                                   line=cols[i].line, field=cols[i].name)
-    if quirks:
-        warnings.warn(f"{p.name}: " + "; ".join(quirks), InertiaWarning, stacklevel=2)
     return OpportunityColumns(tuple(cols), str(p), tuple(quirks))
 
 
@@ -406,7 +401,7 @@ def read_opportunity_dat(
             vals, comps = vals[:, 0], ()
         channels[ch] = Channel(vals, first.unit, frame=first.frame, components=comps, kind=first.kind)
         nan_counts[ch] = int(np.isnan(vals).any(axis=-1).sum()) if vals.ndim == 2 else int(np.isnan(vals).sum())
-    quirks = list(cols.quirks)
+    quirks = Quirks(p, cols.quirks)  # the column names' quirks, warned about when that file was read
     # NaN is a lost wireless sample (the data set's convention): kept, counted in a warning and the quirks
     check_channels(p, channels, missing=True, first_line=1, quirks=quirks)
     intervals: list[Interval] = []
@@ -423,105 +418,9 @@ def read_opportunity_dat(
                                           {"code": code}))
     meta: dict[str, Any] = {"source": str(p), "format": "opportunity_dat", "dataset": "opportunity",
                             "nominal_rate_hz": NOMINAL_RATE, "column_names": cols.source,
-                            "nan_samples": nan_counts, "quirks": quirks}
+                            "nan_samples": nan_counts, "quirks": quirks.as_metadata()}
     m = re.match(r"^S(\d+)-(ADL\d+|Drill)\.dat$", p.name, re.IGNORECASE)
     if m:
         meta["subject"] = int(m.group(1))
         meta["run"] = m.group(2)
     return SensorStream(time, channels, rate=None, intervals=intervals, metadata=meta)
-
-
-# ---- verification against the Git LFS pointers ---------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class OpportunityDatCheck:
-    """Result of :func:`verify_opportunity_dat`. ``sha256`` is ``""`` when the file was not hashed (wrong size,
-    or ``checksum=False``); ``hashed`` says whether the contents were compared."""
-
-    name: str
-    size: int
-    expected_size: int
-    sha256: str
-    expected_sha256: str
-    metadata: dict[str, Any] = field(default_factory=dict)
-    hashed: bool = True
-
-    @property
-    def ok(self) -> bool:
-        return self.size == self.expected_size and (not self.hashed or self.sha256 == self.expected_sha256)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "size": self.size, "expected_size": self.expected_size, "sha256": self.sha256,
-                "expected_sha256": self.expected_sha256, "hashed": self.hashed, "ok": self.ok}
-
-
-def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def read_opportunity_lfs_pointers(path: str | PathLike[str]) -> dict[str, tuple[str, int]]:
-    """Parse ``dat_lfs_pointers.txt`` (``<name> <sha256> <size>`` per line, ``#`` comments):
-    ``{name: (sha256, size in bytes)}``."""
-    p = Path(path)
-    text = read_text(p, encoding="latin-1")
-    out: dict[str, tuple[str, int]] = {}
-    for lineno, raw in enumerate(text.split("\n"), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        parts = line.split()
-        if len(parts) != 3:
-            raise FileFormatError(p, f"expected '<name> <sha256> <size>', found {len(parts)} fields", line=lineno)
-        name, sha, size = parts
-        if not re.fullmatch(r"[0-9a-fA-F]{64}", sha):
-            raise FileFormatError(p, f"expected a 64-digit hex sha256, found {sha[:70]!r}", line=lineno,
-                                  field="oid_sha256")
-        if not size.isdigit():
-            raise FileFormatError(p, f"expected a byte count, found {size!r}", line=lineno, field="size_bytes")
-        out[name] = (sha.lower(), int(size))
-    return out
-
-
-def verify_opportunity_dat(
-    path: str | PathLike[str],
-    pointers_path: str | PathLike[str] | Mapping[str, tuple[str, int]],
-    *,
-    strict: bool = True,
-    checksum: bool = True,
-    sha256: str | None = None,
-) -> OpportunityDatCheck:
-    """Check a ``.dat`` file's size and sha256 against ``dat_lfs_pointers.txt``.
-
-    ``pointers_path`` is that file, or its table already parsed (``{name: (sha256, size)}``, as
-    :func:`read_opportunity_lfs_pointers` returns). Returns an :class:`OpportunityDatCheck`; with ``strict``
-    (default) a mismatch raises :class:`DatasetError`. A file whose name is not listed raises :class:`DatasetError`.
-    The size is compared first, so a wrong-size file is rejected without hashing it; ``checksum=False`` compares
-    the size only, and ``sha256`` (a digest already computed, e.g. by a manifest check) is used instead of hashing.
-    """
-    p = Path(path)
-    if isinstance(pointers_path, Mapping):
-        pointers, where = pointers_path, "the pointer table"
-    else:
-        pointers, where = read_opportunity_lfs_pointers(pointers_path), str(pointers_path)
-    if p.name not in pointers:
-        raise DatasetError(f"{p.name} is not listed in {where} (known: {', '.join(sorted(pointers))})")
-    exp_sha, exp_size = pointers[p.name]
-    try:
-        size = p.stat().st_size
-    except OSError as exc:
-        raise DatasetError(f"{p}: cannot be read ({exc.strerror or exc})") from None
-    sha = ""
-    hashed = checksum and size == exp_size
-    if hashed:
-        sha = sha256 or _sha256_file(p)
-    check = OpportunityDatCheck(p.name, size, exp_size, sha, exp_sha, {"source": str(p)}, hashed=hashed)
-    if strict and not check.ok:
-        what = f"size {size} bytes, expected {exp_size}" if size != exp_size else f"sha256 {sha}, expected {exp_sha}"
-        raise DatasetError(f"{p}: does not match dat_lfs_pointers.txt: {what}")
-    return check
-
