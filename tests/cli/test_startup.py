@@ -108,3 +108,36 @@ def test_the_consoles_are_made_once_and_shared():
 
     assert cli_main.console is shared.console and cli_main.err_console is shared.err_console
     assert shared.console is not shared.err_console and shared.err_console.stderr
+
+
+def _imports_of_main() -> set[tuple[str, str]]:
+    """(module file, enclosing function or '<module>') of every import of inertia.cli.main in the group modules."""
+    import ast
+    from pathlib import Path
+
+    import inertia.cli
+
+    found = set()
+    for path in sorted(Path(inertia.cli.__file__).parent.glob("*.py")):
+        if path.name == "main.py":
+            continue
+        tree = ast.parse(path.read_text())
+        scopes = [(tree, "<module>")]
+        while scopes:
+            node, scope = scopes.pop()
+            for child in ast.iter_child_nodes(node):
+                inner = child.name if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef) else scope
+                if isinstance(child, ast.ImportFrom) and child.module == "inertia.cli.main":
+                    found.add((path.name, scope))
+                elif isinstance(child, ast.ImportFrom) and child.module == "inertia.cli" and any(
+                        a.name == "main" for a in child.names):
+                    found.add((path.name, scope))
+                scopes.append((child, inner))
+    return found
+
+
+def test_no_group_module_imports_main():
+    """The shared console lives in inertia.cli.console: main imports the groups, never the other way round.
+    ``orientation estimate`` (the batch slice's) still takes its helpers from main inside the function; it can
+    import them from inertia.cli.console instead."""
+    assert _imports_of_main() <= {("orientation.py", "estimate")}
