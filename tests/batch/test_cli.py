@@ -135,3 +135,25 @@ def test_dask_workers_give_the_sequential_outputs(study: Path, tmp_path: Path, c
     assert code == 0, err
     assert "orientation vqf (2 workers)" in err
     assert_same_streams(load_outputs(tmp_path / "seq"), load_outputs(tmp_path / "par"))
+
+
+def test_estimate_resample_flag_makes_an_irregular_recording_regular(tmp_path: Path) -> None:
+    import numpy as np
+
+    from inertia import Channel, SensorStream
+    from inertia.cli.main import main
+
+    t = np.cumsum(np.r_[0.0, np.full(199, 0.01) + np.tile([0.0, 0.002], 100)[:199]])  # irregular 100 Hz
+    rng = np.random.default_rng(5)
+    s = SensorStream(t, {"imu.gyr": Channel(rng.normal(0, 0.01, (200, 3)), "rad/s", kind="gyr"),
+                         "imu.acc": Channel(np.tile([0.0, 0.0, 9.81], (200, 1)), "m/s^2", kind="acc")})
+    src = s.save(tmp_path / "irregular.npz")
+    out = tmp_path / "q.npz"
+    with pytest.raises(SystemExit) as info:
+        main(["orientation", "estimate", str(src), "--out", str(out), "--no-mag"])
+    assert info.value.code == 1 and not out.exists()
+    with pytest.raises(SystemExit) as info:
+        main(["orientation", "estimate", str(src), "--out", str(out), "--no-mag", "--resample", "100"])
+    assert info.value.code == 0
+    q = SensorStream.load(out)
+    assert q.rate == 100.0 and q["imu.quat"].shape[1] == 4

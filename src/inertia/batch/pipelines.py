@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from os import PathLike
 from pathlib import Path
@@ -35,6 +36,7 @@ class OrientationPipeline:
     beta: float = 0.1
     variant: str = "original_c"
     stream: str | None = None
+    resample_hz: float | None = None
 
     def __post_init__(self) -> None:
         from inertia.orientation.api import METHODS, method_params
@@ -42,6 +44,9 @@ class OrientationPipeline:
         if self.method not in METHODS:
             raise ValidationError(f"unknown orientation method {self.method!r}; known: {', '.join(METHODS)}")
         method_params(self.method, None, offline=self.offline, beta=self.beta, variant=self.variant)
+        if self.resample_hz is not None and not (math.isfinite(self.resample_hz) and self.resample_hz > 0):
+            raise ValidationError(f"resample_hz must be a positive number of Hz (CLI --resample HZ), got "
+                                  f"{self.resample_hz!r}")
 
     def get_params(self) -> dict[str, Any]:
         """The parameters (what a batch's completion record stores and compares)."""
@@ -59,5 +64,7 @@ class OrientationPipeline:
             stream = streams[self.stream]
         else:
             raise ValidationError(f"{str(path)!r} has no stream {self.stream!r}; it has {', '.join(streams)}")
+        if self.resample_hz is not None:
+            stream = stream.resample(self.resample_hz)
         return estimate_orientation(stream, self.method, sensor=self.sensor, use_mag=self.use_mag,
                                     offline=self.offline, beta=self.beta, variant=self.variant)

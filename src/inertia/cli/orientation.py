@@ -9,6 +9,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from inertia.cli._streams import ResampleOpt
+
 if TYPE_CHECKING:
     from rich.progress import TaskID
 
@@ -35,6 +37,7 @@ def estimate(
     offline: Annotated[bool, typer.Option("--offline", help="vqf: offline (forward-backward) variant.")] = False,
     beta: Annotated[float, typer.Option("--beta", help="madgwick: gain (rad/s).")] = 0.1,
     variant: Annotated[str, typer.Option("--variant", help="madgwick: original_c | fixed")] = "original_c",
+    resample: ResampleOpt = None,
     workers: Annotated[int | None, typer.Option(
         "--workers", min=1, help="Batch: worker processes of a local Dask cluster (default: the CPUs); 1 runs the "
                                  "files one after another in this process.")] = None,
@@ -59,7 +62,7 @@ def estimate(
     from inertia.core.errors import ValidationError
 
     pipeline = OrientationPipeline(method=method, sensor=sensor, use_mag=not no_mag, offline=offline, beta=beta,
-                                   variant=variant)
+                                   variant=variant, resample_hz=resample)
     if _batch.is_single_file(inputs, out):
         _batch.check_single_options(**{"--workers": workers, "--scheduler": scheduler, "--redo": redo,
                                        "--format": out_format != "npz"})
