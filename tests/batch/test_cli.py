@@ -157,3 +157,35 @@ def test_estimate_resample_flag_makes_an_irregular_recording_regular(tmp_path: P
     assert info.value.code == 0
     q = SensorStream.load(out)
     assert q.rate == 100.0 and q["imu.quat"].shape[1] == 4
+
+
+def test_estimate_reference_reports_the_error_against_a_quaternion_channel(tmp_path: Path, capsys) -> None:
+    import numpy as np
+
+    from inertia import Channel, SensorStream
+    from inertia.cli.main import main
+    from inertia.core import rotations
+
+    n = 400
+    ref = rotations.from_axis_angle([0.0, 0.0, 1.0], np.linspace(0, 0.5, n))  # a slow turn about up
+    gyr = np.zeros((n, 3))
+    gyr[:, 2] = 0.5 / ((n - 1) / 100.0)
+    s = SensorStream.regular(100.0, {"imu.gyr": Channel(gyr, "rad/s", kind="gyr"),
+                                     "imu.acc": Channel(np.tile([0.0, 0.0, 9.81], (n, 1)), "m/s^2", kind="acc"),
+                                     "opt.quat": Channel(ref, "1", "world", ("w", "x", "y", "z"), kind="quat"),
+                                     "opt.pos": Channel(np.zeros((n, 3)), "m", "world", kind="pos")})
+    src = s.save(tmp_path / "rec.npz")
+    out = tmp_path / "q.npz"
+    with pytest.raises(SystemExit) as info:
+        main(["orientation", "estimate", str(src), "--out", str(out), "--no-mag", "--reference", "opt.quat"])
+    assert info.value.code == 0
+    said = capsys.readouterr().out
+    assert "against opt.quat: RMSE total" in said
+    errors = SensorStream.load(out).metadata["reference_errors"]
+    assert errors["reference"] == "opt.quat" and errors["samples_used"] == n
+    assert errors["inclination_rmse_deg"] < 1.0  # a pure turn about up: the 6D estimate's tilt matches
+    for bad, match in (("opt.pos", "not a quaternion channel"), ("nope.quat", "no reference channel")):
+        with pytest.raises(SystemExit) as info:
+            main(["orientation", "estimate", str(src), "--out", str(tmp_path / "x.npz"), "--no-mag",
+                  "--reference", bad])
+        assert info.value.code == 1 and match in capsys.readouterr().err

@@ -38,6 +38,11 @@ def estimate(
     beta: Annotated[float, typer.Option("--beta", help="madgwick: gain (rad/s).")] = 0.1,
     variant: Annotated[str, typer.Option("--variant", help="madgwick: original_c | fixed")] = "original_c",
     resample: ResampleOpt = None,
+    reference: Annotated[str | None, typer.Option(
+        "--reference", metavar="CHANNEL",
+        help="A reference orientation channel of the file ([w, x, y, z] sensor to earth, e.g. opt.quat): report "
+             "the estimate's total/heading/inclination RMSE against it in deg (heading only meaningful for 9D "
+             "against an ENU reference); stored in the output's metadata['reference_errors'].")] = None,
     workers: Annotated[int | None, typer.Option(
         "--workers", min=1, help="Batch: worker processes of a local Dask cluster (default: the CPUs); 1 runs the "
                                  "files one after another in this process.")] = None,
@@ -62,7 +67,7 @@ def estimate(
     from inertia.core.errors import ValidationError
 
     pipeline = OrientationPipeline(method=method, sensor=sensor, use_mag=not no_mag, offline=offline, beta=beta,
-                                   variant=variant, resample_hz=resample)
+                                   variant=variant, resample_hz=resample, reference=reference)
     if _batch.is_single_file(inputs, out):
         _batch.check_single_options(**{"--workers": workers, "--scheduler": scheduler, "--redo": redo,
                                        "--format": out_format != "npz"})
@@ -71,6 +76,10 @@ def estimate(
         path = res.save(out)
         md = res.metadata
         say(f"{method} ({md['dimensions']}, frame {md['reference_frame']}): {res.n} samples -> {path}")
+        if reference is not None:
+            e = md["reference_errors"]
+            say(f"against {reference}: RMSE total {e['total_rmse_deg']:.2f} deg, heading {e['heading_rmse_deg']:.2f}"
+                f" deg, inclination {e['inclination_rmse_deg']:.2f} deg over {e['samples_used']} samples")
         return
     if out_format not in _batch.BATCH_FORMATS:
         raise ValidationError(f"--format {out_format!r}: give one of {', '.join(_batch.BATCH_FORMATS)}")
