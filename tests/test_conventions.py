@@ -9,7 +9,13 @@ from __future__ import annotations
 import ast
 import importlib
 import inspect
+import json
+import os
 import pkgutil
+import re
+import subprocess
+import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +29,7 @@ from inertia.io.open import FORMATS
 from inertia.orientation.registry import REGISTRY
 
 SRC = Path(inertia.__file__).parent
+PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 
 
 def _library_modules():
@@ -138,29 +145,127 @@ def test_the_library_never_prints_or_exits():
     assert not offenders, offenders
 
 
-def test_layering_floors():
-    """Each package imports only its own floor and those below (docs/architecture.md)."""
-    allowed = {
-        "core": {"core"},
-        "io": {"core", "io"},
-        "body": {"core", "io", "body"},
-        "sensors": {"core", "sensors"},
-        "datasets": {"core", "io", "body", "datasets"},
-        "orientation": {"core", "io", "orientation"},
-        "interop": {"core", "interop"},
-        "batch": {"core", "io", "body", "datasets", "orientation", "batch"},
-    }
-    bad = []
-    for pkg, ok in allowed.items():
-        for path in (SRC / pkg).rglob("*.py"):
-            for node in ast.walk(ast.parse(path.read_text())):
-                mods = []
-                if isinstance(node, ast.ImportFrom) and node.module:
-                    mods = [node.module]
-                elif isinstance(node, ast.Import):
-                    mods = [a.name for a in node.names]
-                for m in mods:
-                    parts = m.split(".")
-                    if parts[0] == "inertia" and len(parts) > 1 and parts[1] not in ok:
-                        bad.append(f"{path.relative_to(SRC)}:{node.lineno} imports {m}")
-    assert not bad, bad
+def _contracts() -> list[dict]:
+    """The ``[tool.importlinter]`` contracts of pyproject.toml: the floors' source of truth (docs/architecture.md)."""
+    return tomllib.loads(PYPROJECT.read_text())["tool"]["importlinter"]["contracts"]
+
+
+def _lint_imports(cwd: Path, pythonpath: Path) -> tuple[int, str]:
+    """``lint-imports`` on the ``inertia`` found first on ``pythonpath``, with ``cwd/pyproject.toml`` or the repo's."""
+    config = cwd / "pyproject.toml" if (cwd / "pyproject.toml").is_file() else PYPROJECT
+    code = ("import sys; from importlinter.cli import lint_imports; "
+            "sys.exit(lint_imports(config_filename=sys.argv[1], no_cache=True, no_logo=True))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(pythonpath), os.environ.get("PYTHONPATH", "")]),
+           "COLUMNS": "1000", "NO_COLOR": "1"}  # one line per contract and import, so the asserts can read them
+    out = subprocess.run([sys.executable, "-c", code, str(config)], cwd=cwd, env=env, capture_output=True, text=True,
+                         timeout=300)
+    return out.returncode, out.stdout + out.stderr
+
+
+def _verdicts(report: str) -> dict[str, str]:
+    """Contract name -> "KEPT" or "BROKEN", read from the report's summary lines."""
+    out = {}
+    for c in _contracts():
+        line = next(ln for ln in report.splitlines()
+                    if ln.startswith(c["name"] + " ") and ("KEPT" in ln or "BROKEN" in ln))
+        out[c["type"]] = "KEPT" if "KEPT" in line else "BROKEN"
+    return out
+
+
+def test_the_import_contracts_hold():
+    """The floors, no circle, orientation loads no file: ``lint-imports`` (also in CI) passes on the package."""
+    rc, report = _lint_imports(SRC.parents[1], SRC.parent)
+    assert rc == 0, report
+    assert set(_verdicts(report).values()) == {"KEPT"}, report
+
+
+def _synthetic_package(root: Path, files: dict[str, str]) -> None:
+    """A package ``inertia`` under ``root`` with every floor the contracts require (empty modules), the modules of
+    ``files`` with their source, and the repo's contracts without their ``ignore_imports`` (they name real modules)."""
+    floors = next(c for c in _contracts() if c["type"] == "layers")
+    required = {tail.strip() for layer in floors["layers"] for tail in re.split(r"[|:]", layer)
+                if not tail.strip().startswith("(")}
+    pkg = root / "inertia"
+    for name in required:
+        path = pkg / f"{name}.py" if name == "__main__" else pkg / name / "__init__.py"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    (pkg / "__init__.py").touch()
+    for rel, src in files.items():
+        (pkg.parent / rel).parent.mkdir(parents=True, exist_ok=True)
+        (pkg.parent / rel).write_text(src)
+    modules = {m for src in files.values() for m in re.findall(r"inertia(?:\.\w+)+", src)}
+    modules |= {f.removesuffix(".py").replace("/", ".") for f in files}
+    for module in modules:  # every package on the way (a package unless a module file of that name exists)
+        parts = module.split(".")
+        for k in range(2, len(parts) + 1):
+            d = pkg.parent.joinpath(*parts[:k])
+            if d.with_suffix(".py").exists():
+                break
+            d.mkdir(exist_ok=True)
+            (d / "__init__.py").touch()
+    lines = ['[tool.importlinter]', 'root_package = "inertia"']
+    for c in _contracts():
+        lines.append("[[tool.importlinter.contracts]]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in c.items() if k != "ignore_imports"]
+    (root / "pyproject.toml").write_text("\n".join(lines) + "\n")
+
+
+# (broken contract, files of the synthetic package, the imports the report must name), each class with several
+# instances: at module level, inside a function, under TYPE_CHECKING, across floors and inside one package
+VIOLATIONS = {
+    "an import runs up a floor": ("layers", {
+        "inertia/core/stream.py": "from inertia.io.broad import read_broad_trial\n",
+        "inertia/io/bvh.py": "def read():\n    from inertia.body.motion import Motion\n",
+        "inertia/sensors/imu.py":
+            "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    import inertia.datasets.home\n",
+        "inertia/interop/gaitmap.py": "from inertia.io.open import open_recording\n",
+        "inertia/orientation/api.py": "def main():\n    import inertia.cli.main\n",
+        "inertia/activity/features.py": "from inertia.posture.angles import trunk\n",
+    }, ["inertia.core.stream -> inertia.io.broad", "inertia.io.bvh -> inertia.body.motion",
+        "inertia.sensors.imu -> inertia.datasets.home", "inertia.interop.gaitmap -> inertia.io.open",
+        "inertia.orientation.api -> inertia.cli.main", "inertia.activity.features -> inertia.posture.angles"]),
+    "a circle between modules": ("acyclic_siblings", {
+        "inertia/core/stream.py": "def save():\n    from inertia.core.npz import save\n",
+        "inertia/core/npz.py": "from inertia.core.stream import SensorStream\n",
+        "inertia/body/motion.py": "from inertia.body.bvh_motion import read\n",
+        "inertia/body/bvh_motion.py":
+            "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from inertia.body.motion import Motion\n",
+    }, ["No cycles are allowed in inertia.core.", "No cycles are allowed in inertia.body."]),
+    "orientation loads a file": ("forbidden", {
+        "inertia/orientation/api.py": "from inertia.io.open import open_recording\n",
+        "inertia/orientation/methods/vqf.py": "def batch():\n    import inertia.io.broad\n",
+        "inertia/orientation/benchmark.py": "def run():\n    from inertia.datasets.loaders import items\n",
+    }, ["inertia.orientation.api -> inertia.io.open", "inertia.orientation.methods.vqf -> inertia.io.broad",
+        "inertia.orientation.benchmark -> inertia.datasets.loaders"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(VIOLATIONS))
+def test_the_import_contracts_catch_each_class(case, tmp_path):
+    contract, files, named = VIOLATIONS[case]
+    _synthetic_package(tmp_path, files)
+    rc, report = _lint_imports(tmp_path, tmp_path)
+    assert rc == 1, report
+    verdicts = _verdicts(report)
+    assert verdicts.pop(contract) == "BROKEN", report
+    assert set(verdicts.values()) == {"KEPT"}, report  # each class breaks its own contract only
+    for text in named:
+        assert text in report, f"{text!r} not in the report:\n{report}"
+
+
+def test_the_import_contracts_allow_the_floors(tmp_path):
+    """What the floors allow passes: down a floor, an application on evaluation, orientation on body (which reads BVH
+    through io), the CLI on everything, a function-level import inside one module's own package."""
+    _synthetic_package(tmp_path, {
+        "inertia/body/bvh_motion.py": "from inertia.io.bvh import read_bvh\n",
+        "inertia/orientation/segment.py":
+            "from inertia.body.bvh_motion import read\nfrom inertia.sensors.imu import acc\n",
+        "inertia/evaluation/protocols.py":
+            "from inertia.datasets.loaders import items\nfrom inertia.orientation.api import estimate\n",
+        "inertia/activity/protocols.py": "from inertia.evaluation.protocols import Protocol\n",
+        "inertia/cli/main.py": "def run():\n    from inertia.activity.protocols import run\n    import inertia.batch\n",
+        "inertia/interop/gaitmap.py": "from inertia.core.stream import SensorStream\n",
+    })
+    rc, report = _lint_imports(tmp_path, tmp_path)
+    assert rc == 0, report
