@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from inertia.orientation.benchmark import BenchmarkResult, run_benchmark
+from inertia.evaluation.orientation import BenchmarkResult, run_benchmark
 
 
 def published_madgwick(broad: Path, trials: dict[str, str]) -> dict[str, float]:

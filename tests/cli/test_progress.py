@@ -32,7 +32,7 @@ BROAD = ["vqf online 9D", "vqf online 6D", "vqf offline 9D", "vqf offline 6D", "
 
 @pytest.mark.parametrize("n_repo", [0, 1, 3])
 def test_benchmark_stages_are_counted_bars(tmp_path, capsys, monkeypatch, n_repo):
-    import inertia.orientation.benchmark as bench
+    import inertia.evaluation.orientation as bench
 
     stages = BROAD + ((["repoimu: marker-to-IMU rotation"] + [f"repoimu trial_{i}" for i in range(n_repo)])
                       if n_repo else [])
@@ -50,7 +50,7 @@ def test_benchmark_stages_are_counted_bars(tmp_path, capsys, monkeypatch, n_repo
 
 
 def test_a_failing_benchmark_keeps_its_bar_where_it_stopped(tmp_path, capsys, monkeypatch):
-    import inertia.orientation.benchmark as bench
+    import inertia.evaluation.orientation as bench
     from inertia.core.errors import DatasetError
 
     def run(broad, *, progress=None, **kw):

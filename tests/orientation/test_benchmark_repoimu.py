@@ -10,7 +10,7 @@ import pytest
 
 from inertia.core import rotations
 from inertia.core.stream import Channel, SensorStream
-from inertia.orientation.benchmark import _repoimu
+from inertia.evaluation.orientation import _repoimu
 
 
 def test_skips_with_a_message_without_the_reader(tmp_path, monkeypatch):

@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pytest
 
+from inertia.evaluation.orientation import BenchmarkResult, run_benchmark
 from inertia.io.broad import read_broad_trial
 from inertia.orientation import broad_errors, estimate_orientation
-from inertia.orientation.benchmark import BenchmarkResult, run_benchmark
 from tests.conftest import dataset_dir
 
 pytestmark = pytest.mark.realdata

@@ -255,7 +255,7 @@ def test_vqf_online_matches_batch_outputs():
 # ---- the benchmark's dispatch: the registry with the same restart-after-NaN handling -----------------------------
 @pytest.mark.parametrize("offline", [False, True])
 def test_benchmark_vqf_goes_through_run_batch(offline):
-    from inertia.orientation.benchmark import _vqf
+    from inertia.evaluation.orientation import _vqf
 
     g, a, m = recording(600)
     np.testing.assert_array_equal(_vqf(g, a, m, RATE, offline, {"tauAcc": 2.0}),

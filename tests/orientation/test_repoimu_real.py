@@ -16,8 +16,8 @@ import pytest
 
 from inertia.core import rotations
 from inertia.core.errors import InertiaWarning
+from inertia.evaluation.orientation import REPOIMU_GYRO_RANGE
 from inertia.orientation.alignment import align_reference, fit_marker_to_imu
-from inertia.orientation.benchmark import REPOIMU_GYRO_RANGE
 from inertia.orientation.methods.vqf import vqf_batch
 from inertia.orientation.metrics import broad_errors
 from tests.conftest import dataset_dir

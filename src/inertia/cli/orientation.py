@@ -116,7 +116,7 @@ def benchmark(
     """
     from inertia.cli.console import check_output, console, say
     from inertia.core.atomic import write_text
-    from inertia.orientation.benchmark import run_benchmark
+    from inertia.evaluation.orientation import run_benchmark
 
     check_output(json_out, "--json")
     with _StageBar(repoimu is not None) as stage:
@@ -152,7 +152,7 @@ def benchmark(
 class _StageBar:
     """The benchmark's stage messages as counted bars on stderr: BROAD's stages, then RepoIMU's trials.
 
-    :func:`~inertia.orientation.benchmark.run_benchmark` reports a message as each stage starts, without a count:
+    :func:`~inertia.evaluation.orientation.run_benchmark` reports a message as each stage starts, without a count:
     the :data:`BROAD_STAGES` BROAD stages (``vqf online 9D`` ... ``throughput``), then ``repoimu: ...`` once and
     ``repoimu <trial>`` per RepoIMU trial (how many is known only at the end). A stage that starts ends the one
     before it.

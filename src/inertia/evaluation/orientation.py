@@ -1,4 +1,9 @@
-"""Orientation benchmark on BROAD (and RepoIMU T-stick when its reader is available).
+"""Orientation benchmark protocol on BROAD (and RepoIMU T-stick when its reader is available).
+
+Items come through :mod:`inertia.datasets` (``list_items``/``load_item``), methods through the orientation
+registry (:func:`inertia.orientation.api.run_batch`) and the vectorised Madgwick pass, the ``tuned`` choice through
+:func:`inertia.evaluation.crossval.nested_cross_validate` (tpcp). Reporting lives in ``benchmarks/orientation.py``
+and the CLI.
 
 Protocol (one run, same trials for every method):
 
@@ -33,6 +38,9 @@ import numpy as np
 
 from inertia.core.errors import DatasetError
 from inertia.core.stream import SensorStream
+from inertia.datasets import Item, list_items, load_item
+from inertia.evaluation.crossval import ItemDataset, nested_cross_validate
+from inertia.evaluation.folds import FoldRule, alternating_within_groups
 from inertia.orientation.metrics import broad_errors
 
 __all__ = ["BenchmarkResult", "MethodResult", "TrialScore", "folds", "run_benchmark"]
@@ -126,28 +134,24 @@ def _f(x: float) -> float | None:
 
 def folds(trials: dict[str, str]) -> tuple[list[str], list[str]]:
     """Split trial names into folds A and B alternately within each group (sorted by name = by trial number)."""
-    a: list[str] = []
-    b: list[str] = []
-    for grp in ("undisturbed", "disturbed"):
-        names = sorted(n for n, g in trials.items() if g == grp)
-        a += names[0::2]
-        b += names[1::2]
-    other = sorted(n for n, g in trials.items() if g not in ("undisturbed", "disturbed"))
-    a += other[0::2]
-    b += other[1::2]
-    return a, b
+    assign = alternating_within_groups(trials)
+    return [n for n, f in assign.items() if f == 0], [n for n, f in assign.items() if f == 1]
+
+
+def _dataset_root(path: Path, sub: str) -> Path:
+    """The dataset's root whether ``path`` is the root or its ``sub`` folder."""
+    return path.parent if path.name == sub and not (path / sub).is_dir() else path
 
 
 def _load_broad(data_dir: Path) -> dict[str, SensorStream]:
-    from inertia.io.broad import read_broad_trial
-
-    d = data_dir / "data_mat" if (data_dir / "data_mat").is_dir() else data_dir
-    files = sorted(d.glob("[0-9][0-9]_*.mat"))
-    if not files:
-        raise DatasetError(f"no BROAD trials (NN_*.mat) in {d}")
+    """Every BROAD trial (``NN_<group>_*.mat`` of ``data_mat``) read through :mod:`inertia.datasets`."""
+    root = _dataset_root(data_dir, "data_mat")
+    found = [it for it in list_items("broad", root) if "group" in it.facts]
+    if not found:
+        raise DatasetError(f"no BROAD trials (NN_*.mat) in {root / 'data_mat'}")
     out = {}
-    for f in files:
-        s = read_broad_trial(f)
+    for it in found:
+        s = load_item(it)
         out[s.metadata["name"]] = s
     return out
 
@@ -176,18 +180,44 @@ def _means(scores: dict[str, TrialScore], groups: dict[str, str]) -> dict[str, d
 
 def _crossval(grid_scores: dict[Any, dict[str, TrialScore]], fa: list[str], fb: list[str], key: str
               ) -> tuple[dict[str, TrialScore], dict[str, Any]]:
-    """Pick on each fold the grid point with the lowest mean ``key``; score the other fold with it."""
+    """Choose on fold A the grid point with the lowest mean ``key`` and score fold B with it, and vice versa.
+
+    The choice is tpcp's nested ``GridSearch`` (:func:`nested_cross_validate`) over the per-trial scores already
+    computed for every grid point (the Madgwick grid runs as one vectorised pass), so nothing is chosen on the
+    fold it scores.
+    """
+    if not fa or not fb:
+        return {}, {"skipped": "needs trials in both folds"}
+    names = fa + fb
+    cv, _ = FoldRule("predefined", assignment={**dict.fromkeys(fa, 0), **dict.fromkeys(fb, 1)}).splitter(names, [])
+    res = nested_cross_validate(_lookup_pipeline(grid_scores), ItemDataset(names), {"point": list(grid_scores)},
+                                lambda p, d: getattr(p.safe_run(d).score_, key), cv, metric=key)
+    best = {tuple(sorted(f.test)): f.chosen["point"] for f in res.folds}
     out: dict[str, TrialScore] = {}
     chosen: dict[str, Any] = {}
-    if not fa or not fb:
-        return out, {"skipped": "needs trials in both folds"}
-    for tune, evaluate, name in ((fa, fb, "A"), (fb, fa, "B")):
-        best = min(grid_scores, key=lambda p: float(np.mean([getattr(grid_scores[p][t], key) for t in tune])))
-        chosen[f"tuned_on_{name}"] = {"params": best if not isinstance(best, tuple) else list(best),
+    for name, evaluate in (("A", fb), ("B", fa)):
+        point = best[tuple(sorted(evaluate))]
+        chosen[f"tuned_on_{name}"] = {"params": point if not isinstance(point, tuple) else list(point),
                                       "applied_to": evaluate}
         for t in evaluate:
-            out[t] = grid_scores[best][t]
+            out[t] = grid_scores[point][t]
     return out, chosen
+
+
+def _lookup_pipeline(table: dict[Any, dict[str, TrialScore]]) -> Any:
+    """A tpcp pipeline whose ``point`` parameter selects a grid point of the precomputed per-trial ``table``."""
+    from tpcp import Pipeline
+
+    class GridLookup(Pipeline):
+        def __init__(self, point: Any = None, table: dict[Any, dict[str, TrialScore]] | None = None) -> None:
+            self.point = point
+            self.table = table
+
+        def run(self, datapoint: ItemDataset) -> GridLookup:
+            self.score_ = self.table[self.point][datapoint.item]  # type: ignore[index]
+            return self
+
+    return GridLookup(next(iter(table)), table)
 
 
 def _vqf(g: np.ndarray, a: np.ndarray, m: np.ndarray | None, rate: float, offline: bool,
@@ -204,6 +234,49 @@ def _throughput(fn: Callable[[], Any], n: int) -> float:
     return float(n / (time.perf_counter() - t0))
 
 
+@dataclass
+class _Run:
+    """What every stage of one benchmark run shares: the trials, their folds and the results so far."""
+
+    streams: dict[str, SensorStream]
+    quick: bool
+    say: Callable[[str], None]
+    notes: list[str]
+    methods: dict[str, MethodResult] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.groups = {n: str(s.metadata.get("group")) for n, s in self.streams.items()}
+        self.fa, self.fb = folds(self.groups)
+        self.rate = next(iter(self.streams.values())).rate
+        self.imu = {n: (np.asarray(s["imu.gyr"]), np.asarray(s["imu.acc"]), np.asarray(s["imu.mag"]))
+                    for n, s in self.streams.items()}
+
+    def add(self, key: str, method: str, setting: str, dims: str, desc: str, scores: dict[str, TrialScore],
+            tuning: dict[str, Any] | None = None) -> None:
+        """Keep one method/setting's per-trial scores and their group means (a note when nothing ran)."""
+        if not scores:
+            self.notes.append(f"{key}: not run ({(tuning or {}).get('skipped', 'no trials')})")
+            return
+        scores = dict(sorted(scores.items()))
+        self.methods[key] = MethodResult(method, setting, dims, desc, scores, _means(scores, self.groups), None,
+                                         tuning)
+
+
+def _select_trials(data_dir: Path, trials: Sequence[str] | None, notes: list[str]) -> dict[str, SensorStream]:
+    """The BROAD trials to run: all present or ``trials``, without those lacking a movement-phase reference."""
+    streams = _load_broad(data_dir)
+    if trials is not None:
+        missing = sorted(set(trials) - set(streams))
+        if missing:
+            raise DatasetError(f"trials not in {data_dir}: {', '.join(missing)}")
+        streams = {k: streams[k] for k in trials}
+    for name, s in list(streams.items()):
+        if not np.any(np.all(np.isfinite(s["opt.quat"]), axis=1) & s["trial.movement"]):
+            notes.append(f"{name}: no reference samples in the movement phase; skipped")
+            del streams[name]
+    return streams
+
+
 def run_benchmark(
     broad_dir: str | Path,
     *,
@@ -214,71 +287,75 @@ def run_benchmark(
 ) -> BenchmarkResult:
     """Run every method on the BROAD trials in ``broad_dir`` (its root or its ``data_mat``); see the module docstring.
 
-    ``trials``: restrict to these trial names (default: all present). ``quick``: smaller grids (for tests).
-    ``progress``: called with a short message per stage (the library never prints).
-    """
-    from inertia.orientation.methods.inclination import tilt_quaternions
-    from inertia.orientation.methods.madgwick import madgwick_ahrs, madgwick_batch, madgwick_many
+    Parameters
+    ----------
+    broad_dir
+        BROAD's folder (its root or ``data_mat``), read through :mod:`inertia.datasets`.
+    repoimu_dir
+        RepoIMU's folder (its root or ``TStick``); ``None``: RepoIMU not run.
+    trials
+        Restrict to these trial names (default: all present).
+    quick
+        Smaller grids (for tests).
+    progress
+        Called with a short message per stage (the library never prints).
 
+    Returns
+    -------
+    BenchmarkResult
+        RMSEs in degrees, throughput in samples/s, wall time in s.
+    """
     say = progress or (lambda _m: None)
     t_start = time.perf_counter()
     data_dir = Path(broad_dir)
-    streams = _load_broad(data_dir)
-    if trials is not None:
-        missing = sorted(set(trials) - set(streams))
-        if missing:
-            raise DatasetError(f"trials not in {data_dir}: {', '.join(missing)}")
-        streams = {k: streams[k] for k in trials}
     notes: list[str] = []
-    for name, s in list(streams.items()):
-        if not np.any(np.all(np.isfinite(s["opt.quat"]), axis=1) & s["trial.movement"]):
-            notes.append(f"{name}: no reference samples in the movement phase; skipped")
-            del streams[name]
-    groups = {n: str(s.metadata.get("group")) for n, s in streams.items()}
-    fa, fb = folds(groups)
-    rate = next(iter(streams.values())).rate
-    imu = {n: (np.asarray(s["imu.gyr"]), np.asarray(s["imu.acc"]), np.asarray(s["imu.mag"]))
-           for n, s in streams.items()}
-    methods: dict[str, MethodResult] = {}
+    r = _Run(_select_trials(data_dir, trials, notes), quick, say, notes)
+    _run_vqf(r)
+    _run_madgwick(r)
+    _run_tilt(r)
+    thr = _run_throughput(r)
+    repo = _repoimu(repoimu_dir, say) if repoimu_dir is not None else {"status": "not requested"}
+    return BenchmarkResult(
+        dataset="BROAD", data_dir=str(data_dir), trials=r.groups, methods=r.methods, folds={"A": r.fa, "B": r.fb},
+        wall_time_s=float(time.perf_counter() - t_start), throughput_samples_per_s=thr, repoimu=repo, notes=notes,
+    )
 
-    def add(key: str, method: str, setting: str, dims: str, desc: str, scores: dict[str, TrialScore],
-            tuning: dict[str, Any] | None = None) -> None:
-        if not scores:
-            notes.append(f"{key}: not run ({(tuning or {}).get('skipped', 'no trials')})")
-            return
-        scores = dict(sorted(scores.items()))
-        methods[key] = MethodResult(method, setting, dims, desc, scores, _means(scores, groups), None, tuning)
 
-    # ---- vqf -------------------------------------------------------------------------------------------------
-    tau_acc = (3.0,) if quick else VQF_TAU_ACC
-    tau_mag = (9.0,) if quick else VQF_TAU_MAG
+def _run_vqf(r: _Run) -> None:
+    """vqf online/offline x 9D/6D: package defaults, and (tauAcc, tauMag) chosen on the other fold."""
+    tau_acc = (3.0,) if r.quick else VQF_TAU_ACC
+    tau_mag = (9.0,) if r.quick else VQF_TAU_MAG
     for offline in (False, True):
         mode = "offline" if offline else "online"
         for nine_d in (True, False):
             dims = "9D" if nine_d else "6D"
-            say(f"vqf {mode} {dims}")
+            r.say(f"vqf {mode} {dims}")
             grid = [(ta, tm) for ta in tau_acc for tm in (tau_mag if nine_d else (None,))]
             grid_scores: dict[Any, dict[str, TrialScore]] = {}
             for ta, tm in grid:
                 p = {"tauAcc": ta} if tm is None else {"tauAcc": ta, "tauMag": tm}
                 grid_scores[(ta, tm)] = {
-                    n: _score(_vqf(g, a, m if nine_d else None, rate, offline, p), streams[n],
+                    n: _score(_vqf(g, a, m if nine_d else None, r.rate, offline, p), r.streams[n],
                               {"offline": offline, **p}, nine_d)
-                    for n, (g, a, m) in imu.items()
+                    for n, (g, a, m) in r.imu.items()
                 }
-            default = {n: _score(_vqf(g, a, m if nine_d else None, rate, offline), streams[n],
+            default = {n: _score(_vqf(g, a, m if nine_d else None, r.rate, offline), r.streams[n],
                                  {"offline": offline, "params": "package defaults"}, nine_d)
-                       for n, (g, a, m) in imu.items()}
+                       for n, (g, a, m) in r.imu.items()}
             key_m = "total_rmse_deg" if nine_d else "inclination_rmse_deg"
-            add(f"vqf_{mode}_{dims.lower()}", "vqf", "default", dims, f"vqf {mode} {dims}, package defaults", default)
-            tuned, chosen = _crossval(grid_scores, fa, fb, key_m)
-            add(f"vqf_{mode}_{dims.lower()}_tuned", "vqf", "tuned", dims,
-                f"vqf {mode} {dims}, (tauAcc, tauMag) chosen on the other fold from {grid}", tuned, chosen)
+            r.add(f"vqf_{mode}_{dims.lower()}", "vqf", "default", dims, f"vqf {mode} {dims}, package defaults", default)
+            tuned, chosen = _crossval(grid_scores, r.fa, r.fb, key_m)
+            r.add(f"vqf_{mode}_{dims.lower()}_tuned", "vqf", "tuned", dims,
+                  f"vqf {mode} {dims}, (tauAcc, tauMag) chosen on the other fold from {grid}", tuned, chosen)
 
-    # ---- madgwick (one vectorised pass over trials x betas x variants) --------------------------------------
-    betas = (0.10, 0.12) if quick else MADGWICK_BETAS
-    say(f"madgwick grid: {len(imu)} trials x {len(betas)} betas x (original_c 9D, fixed 9D, 6D)")
-    names = list(imu)
+
+def _run_madgwick(r: _Run) -> None:
+    """Madgwick original C / fixed 9D and 6D over the beta grid, in one vectorised pass over trials x betas."""
+    from inertia.orientation.methods.madgwick import madgwick_many
+
+    betas = (0.10, 0.12) if r.quick else MADGWICK_BETAS
+    r.say(f"madgwick grid: {len(r.imu)} trials x {len(betas)} betas x (original_c 9D, fixed 9D, 6D)")
+    names = list(r.imu)
     mg: dict[tuple[str, bool], dict[float, dict[str, TrialScore]]] = {}
     jobs: list[tuple[str, float, str, bool]] = [(n, b, v, True) for n in names for b in betas
                                                  for v in ("original_c", "fixed")]
@@ -288,12 +365,12 @@ def run_benchmark(
         n, b, variant, nine_d = jobs[i]
         key = (variant if nine_d else "6d", nine_d)
         mg.setdefault(key, {}).setdefault(b, {})[n] = _score(
-            q, streams[n], {"beta": b, "variant": variant if nine_d else "imu"}, nine_d)
+            q, r.streams[n], {"beta": b, "variant": variant if nine_d else "imu"}, nine_d)
 
     n9 = sum(1 for j in jobs if j[3])
-    madgwick_many([imu[n] for n in names], rate, [j[1] for j in jobs[:n9]], [j[2] for j in jobs[:n9]],
+    madgwick_many([r.imu[n] for n in names], r.rate, [j[1] for j in jobs[:n9]], [j[2] for j in jobs[:n9]],
                   recording_index=[names.index(j[0]) for j in jobs[:n9]], dtype=np.float32, reduce=keep)
-    madgwick_many([(imu[n][0], imu[n][1], None) for n in names], rate, [j[1] for j in jobs[n9:]],
+    madgwick_many([(r.imu[n][0], r.imu[n][1], None) for n in names], r.rate, [j[1] for j in jobs[n9:]],
                   [j[2] for j in jobs[n9:]], recording_index=[names.index(j[0]) for j in jobs[n9:]],
                   dtype=np.float32, reduce=lambda i, q: keep(i + n9, q))
     for (variant, nine_d), grid_scores_m in mg.items():
@@ -302,50 +379,57 @@ def run_benchmark(
         desc = {"original_c": "Madgwick MARG, original C variant (BROAD's, magnetometer factor-2 slip)",
                 "fixed": "Madgwick MARG, fixed magnetometer reference (as ahrs)",
                 "6d": "Madgwick IMU (no magnetometer)"}[variant]
-        add(base, "madgwick", "default", dims, f"{desc}, beta = 0.1", grid_scores_m[0.10])
+        r.add(base, "madgwick", "default", dims, f"{desc}, beta = 0.1", grid_scores_m[0.10])
         if 0.12 in grid_scores_m:
-            add(f"{base}_beta0.12", "madgwick", "broad_tagp", dims, f"{desc}, beta = 0.12 (BROAD's published TAGP)",
+            r.add(f"{base}_beta0.12", "madgwick", "broad_tagp", dims, f"{desc}, beta = 0.12 (BROAD's published TAGP)",
                 grid_scores_m[0.12])
-        if not quick:
-            tuned, chosen = _crossval(grid_scores_m, fa, fb,
+        if not r.quick:
+            tuned, chosen = _crossval(grid_scores_m, r.fa, r.fb,
                                       "total_rmse_deg" if nine_d else "inclination_rmse_deg")
-            add(f"{base}_tuned", "madgwick", "tuned", dims, f"{desc}, beta chosen on the other fold from {betas}",
+            r.add(f"{base}_tuned", "madgwick", "tuned", dims, f"{desc}, beta chosen on the other fold from {betas}",
                 tuned, chosen)
 
-    # ---- accelerometer-only inclination ------------------------------------------------------------------------
-    say("accel_inclination")
-    add("accel_inclination", "accel_inclination", "default", "tilt",
-        "accelerometer-only tilt (thesis eqs. 2.5-2.7), no parameters",
-        {n: _score(tilt_quaternions(a), streams[n], {}, False) for n, (g, a, m) in imu.items()})
-    notes.append("accel_inclination has no parameters: no tuned setting")
 
-    # ---- throughput (single stream, first trial) -------------------------------------------------------------
-    say("throughput")
-    n0 = next(iter(imu))
-    g, a, m = imu[n0]
+
+def _run_tilt(r: _Run) -> None:
+    """The accelerometer-only inclination (the plain baseline)."""
+    from inertia.orientation.methods.inclination import tilt_quaternions
+
+    r.say("accel_inclination")
+    r.add("accel_inclination", "accel_inclination", "default", "tilt",
+        "accelerometer-only tilt (thesis eqs. 2.5-2.7), no parameters",
+        {n: _score(tilt_quaternions(a), r.streams[n], {}, False) for n, (g, a, m) in r.imu.items()})
+    r.notes.append("accel_inclination has no parameters: no tuned setting")
+
+
+
+def _run_throughput(r: _Run) -> dict[str, float]:
+    """Samples/s of each method on the first trial (single stream, this machine); also set on each result."""
+    from inertia.orientation.methods.inclination import tilt_quaternions
+    from inertia.orientation.methods.madgwick import madgwick_ahrs, madgwick_batch
+
+    r.say("throughput")
+    n0 = next(iter(r.imu))
+    g, a, m = r.imu[n0]
     nn = g.shape[0]
     k = min(nn, 3000)
     thr = {
-        "vqf_online_9d": _throughput(lambda: _vqf(g, a, m, rate, False), nn),
-        "vqf_offline_9d": _throughput(lambda: _vqf(g, a, m, rate, True), nn),
-        "vqf_online_6d": _throughput(lambda: _vqf(g, a, None, rate, False), nn),
-        "vqf_offline_6d": _throughput(lambda: _vqf(g, a, None, rate, True), nn),
-        "madgwick": _throughput(lambda: madgwick_batch(g, a, m, rate, 0.1), nn),
-        "madgwick_6d": _throughput(lambda: madgwick_batch(g, a, None, rate, 0.1), nn),
-        "madgwick_ahrs_package(first 3000 samples)": _throughput(lambda: madgwick_ahrs(g[:k], a[:k], m[:k], rate, 0.1),
-                                                                 k),
+        "vqf_online_9d": _throughput(lambda: _vqf(g, a, m, r.rate, False), nn),
+        "vqf_offline_9d": _throughput(lambda: _vqf(g, a, m, r.rate, True), nn),
+        "vqf_online_6d": _throughput(lambda: _vqf(g, a, None, r.rate, False), nn),
+        "vqf_offline_6d": _throughput(lambda: _vqf(g, a, None, r.rate, True), nn),
+        "madgwick": _throughput(lambda: madgwick_batch(g, a, m, r.rate, 0.1), nn),
+        "madgwick_6d": _throughput(lambda: madgwick_batch(g, a, None, r.rate, 0.1), nn),
+        "madgwick_ahrs_package(first 3000 samples)": _throughput(
+            lambda: madgwick_ahrs(g[:k], a[:k], m[:k], r.rate, 0.1), k),
         "accel_inclination": _throughput(lambda: tilt_quaternions(a), nn),
     }
     thr["madgwick_fixed"] = thr["madgwick"]
-    for key, mres in methods.items():
+    for key, mres in r.methods.items():
         base = key.replace("_tuned", "").replace("_beta0.12", "")
         mres.throughput_samples_per_s = thr.get(base)
 
-    repo = _repoimu(repoimu_dir, say) if repoimu_dir is not None else {"status": "not requested"}
-    return BenchmarkResult(
-        dataset="BROAD", data_dir=str(data_dir), trials=groups, methods=methods, folds={"A": fa, "B": fb},
-        wall_time_s=float(time.perf_counter() - t_start), throughput_samples_per_s=thr, repoimu=repo, notes=notes,
-    )
+    return thr
 
 
 REPOIMU_GYRO_RANGE = 7.3
@@ -364,16 +448,36 @@ REPOIMU_RULE = (
 )
 
 
+def _repoimu_keep(it: Item, read: Callable[[Path], SensorStream], streams: dict[str, SensorStream],
+                  skipped: dict[str, str]) -> None:
+    """Read one T-stick item into ``streams``, or say in ``skipped`` why it is not benchmarked."""
+    import warnings
+
+    from inertia.core.errors import InertiaWarning
+
+    f = it.path
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InertiaWarning)  # quirks are in metadata["quirks"]
+            s = read(f)
+    except Exception as exc:  # a file the reader refuses is reported, not fatal
+        skipped[f.name] = f"reader refused it: {exc}"
+        return
+    ok = np.all(np.isfinite(np.asarray(s["opt.quat"])), axis=1) if "opt.quat" in s else np.zeros(1, bool)
+    if s.rate is None:
+        skipped[f.name] = "irregular time stamps (pendulum); not benchmarked"
+    elif not ok.any():
+        skipped[f.name] = "no reference (the Vicon quaternion is all zeros)"
+    else:
+        streams[f.stem] = s
+
+
 def _repoimu(repo_dir: str | Path, say: Callable[[str], None]) -> dict[str, Any]:
     """RepoIMU T-stick: every method at its default parameters against the aligned Vicon reference.
 
     See :data:`REPOIMU_RULE` and :mod:`inertia.orientation.alignment`. Pendulum files (irregular time stamps) and
     files without a reference (static) are listed as skipped. Means over ``all`` trials and over the trials
     whose gyroscope never reaches :data:`REPOIMU_GYRO_RANGE` (``unsaturated``)."""
-    import warnings
-
-    from inertia.core.errors import InertiaWarning
-
     try:
         from inertia.io.repoimu import read_repoimu
     except ImportError as exc:
@@ -384,26 +488,13 @@ def _repoimu(repo_dir: str | Path, say: Callable[[str], None]) -> dict[str, Any]
     from inertia.orientation.methods.inclination import tilt_quaternions
     from inertia.orientation.methods.madgwick import madgwick_batch
 
-    root = Path(repo_dir)
-    tdir = root / "TStick" if (root / "TStick").is_dir() else root
-    files = sorted(p for p in tdir.rglob("*") if p.is_file() and p.suffix.lower() in (".csv", ".txt"))
+    root = _dataset_root(Path(repo_dir), "TStick")
+    tdir = root / "TStick"
     out: dict[str, Any] = {"status": "ok", "rule": REPOIMU_RULE, "trials": {}, "skipped": {}}
     streams: dict[str, SensorStream] = {}
-    for f in files:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", InertiaWarning)  # quirks are in metadata["quirks"]
-                s = read_repoimu(f)
-        except Exception as exc:  # a file the reader refuses is reported, not fatal
-            out["skipped"][f.name] = f"reader refused it: {exc}"
-            continue
-        ok = np.all(np.isfinite(np.asarray(s["opt.quat"])), axis=1) if "opt.quat" in s else np.zeros(1, bool)
-        if s.rate is None:
-            out["skipped"][f.name] = "irregular time stamps (pendulum); not benchmarked"
-        elif not ok.any():
-            out["skipped"][f.name] = "no reference (the Vicon quaternion is all zeros)"
-        else:
-            streams[f.stem] = s
+    for it in list_items("repoimu", root):
+        if it.facts.get("rig") == "tstick":
+            _repoimu_keep(it, read_repoimu, streams, out["skipped"])
     if not streams:
         out["status"] = "skipped"
         out["reason"] = f"no T-stick trial with a reference in {tdir}"
