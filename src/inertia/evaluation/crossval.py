@@ -32,7 +32,7 @@ class ItemDataset(Dataset):
     Parameters
     ----------
     names
-        Item names (unique), e.g. :attr:`inertia.datasets.Item.name` or a trial name.
+        Item names (unique), e.g. :attr:`inertia.datasets.Item.key` or a trial name.
     facts
         Optional facts per item (``{"subject": 3, "group": "disturbed"}``), same order as ``names``.
     """

@@ -55,8 +55,8 @@ class Protocol:
 
     def dataset_of(self, chosen: Sequence[Item]) -> ItemDataset:
         """The tpcp dataset over ``chosen`` items (name and facts)."""
-        return ItemDataset([it.name for it in chosen], [dict(it.facts) for it in chosen])
+        return ItemDataset([it.key for it in chosen], [dict(it.facts) for it in chosen])
 
     def splitter(self, chosen: Sequence[Item]) -> tuple[Any, Any]:
         """The scikit-learn splitter and ``groups`` for ``chosen`` items (see :meth:`FoldRule.splitter`)."""
-        return self.folds.splitter([it.name for it in chosen], [it.facts for it in chosen])
+        return self.folds.splitter([it.key for it in chosen], [it.facts for it in chosen])
