@@ -3,10 +3,11 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from inertia.core.results import ResultMixin
 
 __all__ = ["STATUSES", "BatchProgress", "BatchResult", "FileOutcome", "ProgressCallback"]
 
@@ -21,7 +22,7 @@ that died), with its traceback in the manifest."""
 
 
 @dataclass
-class FileOutcome:
+class FileOutcome(ResultMixin):
     """The result of one input.
 
     Attributes
@@ -63,7 +64,7 @@ class FileOutcome:
 
 
 @dataclass(frozen=True)
-class BatchProgress:
+class BatchProgress(ResultMixin):
     """One progress report: ``finished`` of ``total`` inputs (done + skipped + failed so far), and the outcome
     that was just recorded (None for the first report, sent once the skipped inputs are known)."""
 
@@ -79,7 +80,7 @@ ProgressCallback = Callable[[BatchProgress], None]
 
 
 @dataclass
-class BatchResult:
+class BatchResult(ResultMixin):
     """A batch run: its outcomes (in input order) and how it ran.
 
     Attributes
@@ -149,15 +150,8 @@ class BatchResult:
                        "failed": self.n_failed}
         return d
 
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2, allow_nan=False)
-
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> BatchResult:
         d = {k: v for k, v in d.items() if k != "counts"}
         d["outcomes"] = [FileOutcome.from_dict(o) for o in d["outcomes"]]
         return cls(**d)
-
-    @classmethod
-    def from_json(cls, text: str) -> BatchResult:
-        return cls.from_dict(json.loads(text))

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from inertia.body.skeleton import Skeleton
 from inertia.core import rotations as rot
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = [
     "Y_UP_TO_Z_UP_QUAT",
@@ -172,7 +173,7 @@ def forward_kinematics(
 
 
 @dataclass(frozen=True, eq=False)
-class PoseShape:
+class PoseShape(ResultMixin):
     """A pose split as in thesis eq. 5.8: ``{[q~], [p^{O,~}]}``.
 
     Attributes

@@ -8,7 +8,6 @@ quaternions, and back) and their documented fallbacks are written once.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -26,6 +25,7 @@ from inertia.core import rotations as rot
 from inertia.core.atomic import atomic_write, check_writable
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.npzsafe import Member, NpzArchive, open_npz
+from inertia.core.results import dumps
 from inertia.core.stream import Channel, SensorStream
 
 __all__ = ["Motion", "example_motion", "read_bvh_streams"]
@@ -247,7 +247,7 @@ class Motion(BvhIO):
                   "n_segments": self.n_segments, "rate": self.rate, "source": self.source,
                   "labels": self.labels, "metadata": self.metadata, "skeleton": self.skeleton.to_dict(),
                   "arrays": {k: {"shape": list(a.shape), "dtype": a.dtype.str} for k, a in arrays.items()}}
-        raw = np.frombuffer(json.dumps(header, default=str).encode("utf-8"), dtype=np.uint8)
+        raw = np.frombuffer(dumps(header, indent=None).encode("utf-8"), dtype=np.uint8)
         with atomic_write(path, "wb") as fh:
             np.savez_compressed(fh, header=raw, **arrays)
         return path

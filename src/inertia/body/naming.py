@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = [
     "BANDAI",
@@ -209,7 +210,7 @@ def body_model_map(
 
 
 @dataclass(frozen=True)
-class SensorSite:
+class SensorSite(ResultMixin):
     """A sensor site: the body-model ``segment`` it rides on, the skeleton segment name, and its position
     ``offset`` (m) in that segment's frame."""
 

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["Skeleton", "Y_UP_TO_Z_UP"]
 
@@ -31,7 +32,7 @@ _MAX_DENSE_SEGMENTS = 8192
 
 
 @dataclass(frozen=True, eq=False)
-class Skeleton:
+class Skeleton(ResultMixin):
     """Segments, parent tree, rest offsets and lengths.
 
     Parameters

@@ -76,7 +76,7 @@ def _encode(o: Any, exact: bool, where: str) -> Any:
     if isinstance(o, np.generic):
         if isinstance(o, (np.bool_, np.integer, np.floating)):
             return o.item()
-        raise ValidationError(f"{where}: numpy {type(o).__name__} has no JSON form (expected bool, int or float)")
+        raise ValidationError(f"{where}: numpy {type(o).__name__} has no JSON form (expected bool, int, float or str)")
     if isinstance(o, np.ndarray):
         return _encode_array(o, exact, where)
     if isinstance(o, enum.Enum):
@@ -103,8 +103,9 @@ def _encode(o: Any, exact: bool, where: str) -> Any:
 
 
 def _encode_array(a: np.ndarray, exact: bool, where: str) -> Any:
-    if a.dtype.kind not in "biuf":
-        raise ValidationError(f"{where}: an array of dtype {a.dtype} has no JSON form (expected bool, int or float)")
+    if a.dtype.kind not in "biufU":
+        raise ValidationError(f"{where}: an array of dtype {a.dtype} has no JSON form "
+                              "(expected bool, int, float or str)")
     data = a.tolist()
     if not exact:
         return data

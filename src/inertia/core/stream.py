@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import fnmatch
 import itertools
-import json
 import numbers
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -33,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from inertia.core import rotations, units
 from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin, to_jsonable
 
 __all__ = ["Channel", "Interval", "SensorStream"]
 
@@ -150,7 +150,7 @@ class Channel:
 
 
 @dataclass(frozen=True, order=True)
-class Interval:
+class Interval(ResultMixin):
     """A labelled time interval ``[start, stop]`` in seconds (``stop == start`` for an instant event).
 
     ``track`` groups intervals (``"activity"``, ``"repetition"``, ``"event"``, ...); ``attrs`` holds extra
@@ -772,15 +772,6 @@ def _interp(t: NDArray[np.float64], y: NDArray[Any], new_t: NDArray[np.float64],
 
 
 def _jsonable(obj: Any) -> Any:
-    """Round-trip ``obj`` through JSON so that metadata compares and saves identically."""
-    return json.loads(json.dumps(obj, default=_json_default))
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, PathLike):
-        return str(o)
-    raise TypeError(f"metadata value of type {type(o).__name__} is not JSON-serialisable")
+    """``obj`` as JSON data (:func:`inertia.core.results.to_jsonable`), so that metadata compares and saves
+    identically; a value JSON has no form for raises :class:`ValidationError`."""
+    return to_jsonable(obj)

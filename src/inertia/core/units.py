@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import InertiaWarning, UnitError, ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin
 
 __all__ = [
     "PHYSICAL_MAX",
@@ -288,7 +289,7 @@ _DEG_PER_RAD = 180.0 / np.pi
 
 
 @dataclass(frozen=True)
-class GyroStillCheck:
+class GyroStillCheck(ResultMixin):
     """What :func:`check_gyro_still` measured: ``level`` is the median ``|ω|`` (rad/s, after converting the
     declared unit) over ``still_s`` seconds (``samples`` samples) of rest; ``looks_like_deg_s`` when it exceeds
     :data:`STILL_GYRO_MAX`, and then ``message`` says so (the text of the warning, for a reader's quirk notes)."""

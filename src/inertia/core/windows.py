@@ -17,13 +17,14 @@ from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import SensorStream
 
 __all__ = ["Windows", "sliding_windows"]
 
 
 @dataclass(frozen=True, eq=False)
-class Windows:
+class Windows(ResultMixin):
     """Windows of a stream.
 
     Attributes

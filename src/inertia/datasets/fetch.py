@@ -67,6 +67,7 @@ from filelock import FileLock, Timeout
 
 from inertia.core.atomic import write_text
 from inertia.core.errors import FetchError, ValidationError
+from inertia.core.results import ResultMixin
 from inertia.datasets.home import data_home
 from inertia.datasets.layout import Bounds, bounds, count_items, list_items
 from inertia.datasets.manifest import MANIFEST_NAME, read_manifest, sha256_file, write_manifest
@@ -90,7 +91,7 @@ _LFS_HEADER = b"version https://git-lfs.github.com/spec/"
 
 
 @dataclass
-class FetchProgress:
+class FetchProgress(ResultMixin):
     """One progress report. ``phase``: ``"download"`` (``done``/``total`` bytes; ``total`` None when the server
     does not say), ``"verify"`` (bytes hashed), ``"extract"`` (uncompressed bytes of the archive's members
     done / total), ``"done"`` (``done`` = ``total`` = files laid out).
@@ -109,7 +110,7 @@ ProgressCallback = Callable[[FetchProgress], None]
 
 
 @dataclass
-class FetchResult:
+class FetchResult(ResultMixin):
     """What :func:`fetch` laid out. ``sources``: per archive its url, filename, size, sha256, ``resumed_from``
     (bytes already there from an interrupted run), ``reused`` (a kept complete archive was used) and
     ``first_download`` (its sha256 was recorded now). ``reference_checked``: extracted files compared with the
@@ -127,13 +128,6 @@ class FetchResult:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent)
-
-    @classmethod
-    def from_json(cls, text: str) -> FetchResult:
-        return cls(**json.loads(text))
 
 
 # ---------------------------------------------------------------------------------------------------- URLs

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from inertia.core.results import ResultMixin
 from inertia.datasets.bandai import parse_bandai_name
 
 __all__ = ["BOUNDS", "Bounds", "Item", "bounds", "bvh_frame_count", "count_items", "count_lines", "list_items"]
 
 
 @dataclass(frozen=True)
-class Item:
+class Item(ResultMixin):
     """One loadable unit of a dataset.
 
     ``key`` identifies it inside the dataset (e.g. ``"a09/p2/s17"`` for DSADS), ``paths`` are the files it is read
@@ -321,7 +322,7 @@ _GiB = 1 << 30
 
 
 @dataclass(frozen=True)
-class Bounds:
+class Bounds(ResultMixin):
     """What one dataset folder can plausibly hold; a fetch refuses an archive that would lay out more.
 
     Attributes

@@ -18,6 +18,7 @@ from typing import Any
 
 from inertia.core.atomic import write_text
 from inertia.core.errors import DatasetError
+from inertia.core.results import ResultMixin
 
 __all__ = [
     "MANIFEST_NAME",
@@ -100,7 +101,7 @@ def write_manifest(root: Path, digests: Mapping[str, str]) -> Path:
 
 
 @dataclass
-class ManifestCheck:
+class ManifestCheck(ResultMixin):
     """The result of checking a dataset folder against its ``MANIFEST.sha256``.
 
     ``status``: ``"ok"``, ``"failed"`` (something missing, extra or mismatched) or ``"absent"`` (no manifest).

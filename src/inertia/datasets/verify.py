@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from inertia.core.errors import DatasetError, FileFormatError
+from inertia.core.results import ResultMixin
 from inertia.datasets.home import data_home
 from inertia.datasets.layout import count_items, list_items, opportunity_dat_files
 from inertia.datasets.manifest import ManifestCheck, check_manifest, sha256_file
@@ -39,7 +40,7 @@ POINTERS = "meta/dat_lfs_pointers.txt"
 
 
 @dataclass
-class UserFileCheck:
+class UserFileCheck(ResultMixin):
     """A file the user brought (an OPPORTUNITY ``.dat``) checked against its published size and sha256
     (:func:`check_dat_file`).
 
@@ -66,7 +67,7 @@ class UserFileCheck:
 
 
 @dataclass
-class DatasetReport:
+class DatasetReport(ResultMixin):
     """What :func:`verify` found for one dataset (see the module docstring)."""
 
     name: str
@@ -97,7 +98,7 @@ class DatasetReport:
 
 
 @dataclass
-class VerifyReport:
+class VerifyReport(ResultMixin):
     """The verification of several datasets of one data home. ``ok``: every present dataset passed, and every
     dataset asked for by name is present."""
 
@@ -125,12 +126,9 @@ class VerifyReport:
         return {"home": self.home, "checksums": self.checksums, "ok": self.ok, "requested": self.requested,
                 "datasets": [r.to_dict() for r in self.datasets]}
 
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent)
-
     @classmethod
-    def from_json(cls, text: str) -> VerifyReport:
-        d = json.loads(text)
+    def from_dict(cls, d: Mapping[str, Any]) -> VerifyReport:
+        """Rebuild from :meth:`to_dict` (its ``ok`` is derived, so it is not read back)."""
         return cls(home=d["home"], checksums=d["checksums"], requested=d.get("requested"),
                    datasets=[DatasetReport.from_dict(r) for r in d["datasets"]])
 

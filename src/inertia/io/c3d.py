@@ -22,7 +22,6 @@ writer that trips it is a bug here.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import struct
@@ -37,6 +36,7 @@ from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.errors import FileFormatError, UnitError, ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, SensorStream
 from inertia.io._checks import check_rate, check_samples, note_missing
 from inertia.io._quirks import Quirks
@@ -60,7 +60,7 @@ _FLOAT_TOLERATED = frozenset({"FORCE_PLATFORM:USED"})
 
 
 @dataclass(frozen=True, eq=False)
-class MarkerSet:
+class MarkerSet(ResultMixin):
     """Marker trajectories of one C3D file.
 
     Attributes
@@ -124,20 +124,6 @@ class MarkerSet:
                  for k, nm in enumerate(self.channel_names())}
         meta = {**self.metadata, "labels": list(self.labels)}
         return SensorStream(self.time, chans, rate=self.rate, metadata=meta)
-
-    def to_json(self) -> str:
-        """JSON text (NaN as ``null``)."""
-        pos = [[[None if not math.isfinite(v) else v for v in m] for m in f] for f in self.positions.tolist()]
-        return json.dumps({"time": self.time.tolist(), "rate": self.rate, "labels": list(self.labels),
-                           "positions": pos, "metadata": dict(self.metadata)})
-
-    @classmethod
-    def from_json(cls, text: str) -> MarkerSet:
-        d = json.loads(text)
-        pos = np.array([[[np.nan if v is None else v for v in m] for m in f] for f in d["positions"]],
-                       dtype=np.float64).reshape(len(d["time"]), len(d["labels"]), 3)
-        return cls(np.asarray(d["time"], dtype=np.float64), float(d["rate"]), tuple(d["labels"]), pos,
-                   d.get("metadata", {}))
 
 
 # ---- sniff ------------------------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ import numpy as np
 
 from inertia.core import units
 from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_samples
 from inertia.io._quirks import Quirks
@@ -62,7 +63,7 @@ _LABEL_FIELDS = ("experiment", "user", "activity", "start", "end")
 
 
 @dataclass(frozen=True)
-class HaptLabel:
+class HaptLabel(ResultMixin):
     """One row of ``labels.txt``: ``activity`` from sample ``start`` to sample ``end`` of one experiment.
 
     ``start`` and ``end`` are as in the file: 1-based sample numbers of the 50 Hz log, ``end`` inclusive
@@ -96,9 +97,6 @@ class HaptLabel:
     def stop_s(self, rate: float = RATE) -> float:
         """Time of the last (inclusive) sample (s)."""
         return (self.end - 1) / rate
-
-    def to_dict(self) -> dict[str, int]:
-        return {f: int(getattr(self, f)) for f in _LABEL_FIELDS}
 
 
 def can_read(path: Path) -> bool:

@@ -41,6 +41,7 @@ import numpy as np
 
 from inertia.core import units
 from inertia.core.errors import FileFormatError, UnitError, ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, Interval, SensorStream
 from inertia.io._checks import check_channels
 from inertia.io._quirks import Quirks
@@ -82,7 +83,7 @@ _MEASURES: tuple[tuple[re.Pattern[str], str, str | None, str, str], ...] = (
 
 
 @dataclass(frozen=True)
-class OpportunityColumn:
+class OpportunityColumn(ResultMixin):
     """One column of ``column_names.txt``.
 
     ``index`` is the 1-based column number, ``line`` its line in ``column_names.txt``; ``role`` is ``"time"``,
@@ -106,7 +107,7 @@ class OpportunityColumn:
 
 
 @dataclass(frozen=True)
-class OpportunityColumns:
+class OpportunityColumns(ResultMixin):
     """The parsed ``column_names.txt``: the columns in order, plus the quirks met while mapping them."""
 
     columns: tuple[OpportunityColumn, ...]

@@ -12,7 +12,6 @@ NaN for a one-character delimiter). Quoted fields are not supported. Parquet nee
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -25,6 +24,7 @@ from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import KINDS, Channel, SensorStream
 from inertia.io._checks import check_channels
 from inertia.io._quirks import Quirks
@@ -38,7 +38,7 @@ _NAME_RE = re.compile(r"^[A-Za-z0-9_\-]+\.[A-Za-z0-9_\-]+$")
 
 
 @dataclass(frozen=True)
-class ChannelSpec:
+class ChannelSpec(ResultMixin):
     """Where one channel comes from: ``columns`` of the table, their ``unit`` (as written in the file),
     ``kind`` (see :data:`inertia.core.stream.KINDS`), ``frame`` and optional component names."""
 
@@ -64,7 +64,7 @@ class ChannelSpec:
 
 
 @dataclass(frozen=True)
-class ColumnMapping:
+class ColumnMapping(ResultMixin):
     """How to read a table into a :class:`SensorStream`.
 
     Parameters
@@ -132,19 +132,9 @@ class ColumnMapping:
                 "time_unit": self.time_unit, "rate": self.rate, "t0": self.t0, "delimiter": self.delimiter,
                 "skip_rows": self.skip_rows, "to_si": self.to_si, "metadata": dict(self.metadata)}
 
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict())
-
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> ColumnMapping:
         return cls(**{k: v for k, v in d.items()})
-
-    @classmethod
-    def from_json(cls, text: str) -> ColumnMapping:
-        try:
-            return cls.from_dict(json.loads(text))
-        except (json.JSONDecodeError, TypeError) as exc:
-            raise ValidationError(f"not a ColumnMapping JSON: {exc}") from None
 
 
 def can_read(path: Path) -> bool:

@@ -9,7 +9,6 @@ Not a time series: the reader returns a :class:`FingerprintTable`, not a stream.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core.errors import FileFormatError
+from inertia.core.results import ResultMixin
 from inertia.io._checks import check_samples
 from inertia.io._quirks import Quirks
 from inertia.io._text import header_fields, parse_numeric, read_text, require_integral, sniff_text, split_header
@@ -34,7 +34,7 @@ _INT_FIELDS = ("floor", "building", "space", "relative_position", "user", "phone
 
 
 @dataclass(frozen=True, eq=False)
-class FingerprintTable:
+class FingerprintTable(ResultMixin):
     """WiFi fingerprints: one row per measurement.
 
     Attributes
@@ -93,9 +93,6 @@ class FingerprintTable:
             "rows_without_any_wap": int((~self.heard.any(axis=1)).sum()),
             "source": self.metadata.get("source"),
         }
-
-    def to_json(self) -> str:
-        return json.dumps(self.summary())
 
 
 def can_read(path: Path) -> bool:

@@ -20,6 +20,7 @@ from typing import Any, ClassVar, Literal, Self
 import numpy as np
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["MethodParams", "Param", "check_params", "check_rate", "params_dataclass"]
 
@@ -98,7 +99,7 @@ def _aliases(spec: Mapping[str, Param]) -> dict[str, Param]:
     return {p.alias: p for p in spec.values() if p.alias}
 
 
-class MethodParams:
+class MethodParams(ResultMixin):
     """Base of every method's Params dataclass (made by :func:`params_dataclass` from the method's table).
 
     Instances are frozen and valid: ``__post_init__`` checks every field against ``SPEC`` (and the method's rule

@@ -18,7 +18,6 @@ the reference's, measured once over the first seconds; the same window for every
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -27,13 +26,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.units import STANDARD_GRAVITY
 
 __all__ = ["AlignedReference", "HeadingAlignment", "align_heading_once", "align_reference", "fit_marker_to_imu"]
 
 
 @dataclass
-class AlignedReference:
+class AlignedReference(ResultMixin):
     """A reference converted to a levelled Z-up world.
 
     ``quat``: ``(n, 4)`` sensor(IMU)-to-levelled-world ``[w, x, y, z]`` (NaN where the input was NaN);
@@ -56,9 +56,6 @@ class AlignedReference:
         d = asdict(self)
         del d["quat"]
         return d
-
-    def to_json(self) -> str:
-        return json.dumps(self.summary())
 
 
 def align_reference(
@@ -166,7 +163,7 @@ def fit_marker_to_imu(
 
 
 @dataclass
-class HeadingAlignment:
+class HeadingAlignment(ResultMixin):
     """``quat``: the estimate rotated about world Z by ``-offset_deg`` (``Rz(-δ) ⊗ q_est``); ``offset_deg``: the
     heading of ``q_est ⊗ q_ref⁻¹`` (circular mean over ``samples`` samples of the first ``window_s`` s)."""
 

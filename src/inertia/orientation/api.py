@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import InertiaWarning, ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, SensorStream
 from inertia.core.units import PHYSICAL_MAX, check_gyro_still, check_plausible, row_norms
 from inertia.orientation._params import MethodParams, Param, check_params, check_rate
@@ -186,7 +187,7 @@ def _fmt(ranges: list[tuple[int, int]]) -> str:
 
 
 @dataclass(frozen=True, eq=False)
-class Gaps:
+class Gaps(ResultMixin):
     """The input samples a method did not use: ``nonfinite`` (NaN/inf) and ``implausible`` (finite but beyond any
     sensor's range, :data:`inertia.core.units.PHYSICAL_MAX`), ``(n,)`` bool masks; ``output_nan`` marks every NaN
     row of the result's ``quat``."""

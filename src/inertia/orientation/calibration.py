@@ -16,9 +16,8 @@ Conventions: ``q_segment_to_sensor`` maps segment-frame vectors into the sensor 
 
 from __future__ import annotations
 
-import json
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,6 +26,7 @@ from scipy.spatial.transform import Rotation
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["AxisFit", "SensorToSegment", "imu_to_marker_rotation", "kabsch", "world_alignment"]
 
@@ -53,15 +53,12 @@ def kabsch(a: ArrayLike, b: ArrayLike, weights: ArrayLike | None = None) -> tupl
 
 
 @dataclass
-class AxisFit:
+class AxisFit(ResultMixin):
     """A fixed rotation and how well the data fitted it (``residual``: RMS of the fit, in the data's unit)."""
 
     quat: list[float]
     residual: float
     samples: int
-
-    def to_json(self) -> str:
-        return json.dumps(asdict(self))
 
 
 class SensorToSegment:

@@ -13,9 +13,7 @@ A 6D estimate has no observable heading: compare it on ``inclination_rmse_deg`` 
 
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,12 +21,13 @@ from numpy.typing import ArrayLike, NDArray
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin
 
 __all__ = ["ErrorAngles", "OrientationErrors", "broad_errors", "error_angles", "nan_ranges"]
 
 
 @dataclass(frozen=True)
-class ErrorAngles:
+class ErrorAngles(ResultMixin):
     """Per-sample error angles (rad), shape ``(n,)`` each (NaN where either input is NaN)."""
 
     total: NDArray[np.float64]
@@ -61,7 +60,7 @@ def nan_ranges(a: ArrayLike) -> list[tuple[int, int]]:
 
 
 @dataclass
-class OrientationErrors:
+class OrientationErrors(ResultMixin):
     """BROAD's RMSE figures (degrees) of one estimate over the movement phase, with the bookkeeping of what counted.
 
     ``samples_used`` samples entered the RMS; ``reference_nan`` movement samples were left out because the
@@ -75,24 +74,6 @@ class OrientationErrors:
     movement_samples: int
     reference_nan: int
     estimate_nan_ranges: list[tuple[int, int]] = field(default_factory=list)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["estimate_nan_ranges"] = [list(r) for r in self.estimate_nan_ranges]
-        return d
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict())
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> OrientationErrors:
-        d = dict(d)
-        d["estimate_nan_ranges"] = [tuple(r) for r in d.get("estimate_nan_ranges", [])]
-        return cls(**d)
-
-    @classmethod
-    def from_json(cls, s: str) -> OrientationErrors:
-        return cls.from_dict(json.loads(s))
 
 
 def _rms_deg(x: NDArray[np.float64]) -> float:

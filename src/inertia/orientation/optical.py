@@ -14,8 +14,7 @@ Markers come from a C3D file through ``inertia.io.c3d.read_c3d`` (ezc3d; another
 from __future__ import annotations
 
 import itertools
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.orientation.metrics import error_angles
 
 __all__ = ["BestFit", "ComparisonReport", "TimeAlignment", "align_time", "best_fit_orientation",
@@ -30,7 +30,7 @@ __all__ = ["BestFit", "ComparisonReport", "TimeAlignment", "align_time", "best_f
 
 
 @dataclass
-class BestFit:
+class BestFit(ResultMixin):
     """Per-frame best fit: ``quat`` (n, 4) body-to-world, ``translation`` (n, 3) m (world position of the template
     origin), ``residual`` (n,) RMS marker residual (m), ``markers_used`` (n,)."""
 
@@ -93,7 +93,7 @@ def best_fit_orientation(markers: ArrayLike, template: ArrayLike | None = None) 
 
 
 @dataclass
-class TimeAlignment:
+class TimeAlignment(ResultMixin):
     """``lag_s``: stream B lags stream A by this many seconds (``b(t) ≈ a(t - lag_s)``; shift B's times by
     ``-lag_s`` to align); ``lag_samples`` at ``rate`` Hz; ``correlation``: normalised peak correlation."""
 
@@ -101,9 +101,6 @@ class TimeAlignment:
     lag_samples: float
     rate: float
     correlation: float
-
-    def to_json(self) -> str:
-        return json.dumps(asdict(self))
 
 
 def _norm_signal(t: NDArray[np.float64], w: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -160,7 +157,7 @@ def align_time(
 
 
 @dataclass
-class ComparisonReport:
+class ComparisonReport(ResultMixin):
     """Estimate vs reference: error angles over time (rad, ``(n,)``), RMSEs (deg), correlations of the yaw, pitch,
     roll and of the z-axis inclination of the two, and the number of samples compared."""
 
@@ -178,12 +175,6 @@ class ComparisonReport:
         return {"total_rmse_deg": self.total_rmse_deg, "heading_rmse_deg": self.heading_rmse_deg,
                 "inclination_rmse_deg": self.inclination_rmse_deg, "correlation": self.correlation,
                 "samples": self.samples}
-
-    def to_json(self) -> str:
-        d = self.summary()
-        d.update({"time": self.time.tolist(), "total_error": np.where(np.isfinite(self.total_error),
-                                                                      self.total_error, None).tolist()})
-        return json.dumps(d)
 
 
 def _corr(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:

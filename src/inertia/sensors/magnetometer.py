@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["BROAD_LAB_FIELD", "Dipole", "EarthField", "MagneticEnvironment", "magnetometer"]
 
@@ -39,7 +40,7 @@ MU0_OVER_4PI = 1e-7
 
 
 @dataclass(frozen=True)
-class EarthField:
+class EarthField(ResultMixin):
     """A homogeneous Earth magnetic field.
 
     Parameters
@@ -89,7 +90,7 @@ BROAD_LAB_FIELD = EarthField(strength_uT=42.6, inclination_deg=70.3, declination
 
 
 @dataclass(frozen=True)
-class Dipole:
+class Dipole(ResultMixin):
     """A magnetic point dipole: ``position`` (world, m) and ``moment`` (world, A·m²)."""
 
     position: tuple[float, float, float]
@@ -107,7 +108,7 @@ class Dipole:
 
 
 @dataclass(frozen=True)
-class MagneticEnvironment:
+class MagneticEnvironment(ResultMixin):
     """Earth field + disturbances for a virtual magnetometer (see the module docstring)."""
 
     earth: EarthField = field(default_factory=lambda: BROAD_LAB_FIELD)

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.units import STANDARD_GRAVITY
 
 __all__ = [
@@ -67,7 +68,7 @@ def _seedseq(rng: np.random.Generator | int | None) -> np.random.Generator:
 
 
 @dataclass(frozen=True)
-class ChannelNoise:
+class ChannelNoise(ResultMixin):
     """Error model of one channel (units: the channel's SI unit, e.g. m/s² or rad/s; see the module docstring)."""
 
     noise_density: float = 0.0
@@ -199,7 +200,7 @@ class ChannelNoise:
 
 
 @dataclass(frozen=True)
-class ImuNoise:
+class ImuNoise(ResultMixin):
     """Error models of a whole sensor: ``acc`` (m/s²), ``gyr`` (rad/s), ``mag`` (µT), ``baro`` (Pa),
     ``timestamp_jitter`` (s, std), the ``part`` it is named after and the ``sources`` of its figures."""
 

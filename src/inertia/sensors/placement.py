@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["Placement", "sensor_pose", "thesis_sites"]
 
@@ -42,7 +43,7 @@ def _tuple4(q: ArrayLike, name: str) -> tuple[float, float, float, float]:
 
 
 @dataclass(frozen=True)
-class Placement:
+class Placement(ResultMixin):
     """A sensor strapped to a segment.
 
     Parameters

@@ -17,9 +17,8 @@ deviation divided by 0.664 (the flicker-floor factor of IEEE 952).
 
 from __future__ import annotations
 
-import json
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -28,6 +27,7 @@ from scipy.signal import welch
 
 from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin
 
 __all__ = [
     "DEFAULT_TAUS",
@@ -112,7 +112,7 @@ def allan_deviation(x: ArrayLike, rate: float, taus: ArrayLike | None = None
 
 
 @dataclass
-class NoiseStatistics:
+class NoiseStatistics(ResultMixin):
     """Still-segment statistics of one channel, per axis (lists of length k), in the channel's unit.
 
     ``mean``: median over runs of the run mean (the bias, plus gravity/Earth field for acc/mag);
@@ -132,17 +132,6 @@ class NoiseStatistics:
     adev: list[list[float]]
     bias_instability: list[float]
     extra: dict[str, Any] = field(default_factory=dict)
-
-    def to_json(self) -> str:
-        return json.dumps(_clean(asdict(self)))
-
-    @classmethod
-    def from_json(cls, s: str) -> NoiseStatistics:
-        d = json.loads(s)
-        for k in ("mean", "std", "noise_density", "bias_instability"):
-            d[k] = [np.nan if v is None else v for v in d[k]]
-        d["adev"] = [[np.nan if v is None else v for v in row] for row in d["adev"]]
-        return cls(**d)
 
 
 def _clean(o: Any) -> Any:

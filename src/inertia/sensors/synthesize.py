@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, SensorStream
 from inertia.sensors.barometer import barometer
 from inertia.sensors.imu import PoseTrajectory, sample_pose, sample_times, specific_force
@@ -40,7 +41,7 @@ _CHILD = {"acc": 0, "gyr": 1, "mag": 2, "baro": 3, "jitter": 4}
 
 
 @dataclass
-class VirtualSignals:
+class VirtualSignals(ResultMixin):
     """Signals of one virtual sensor at ``time`` (s, ``(m,)``, nominal stamps).
 
     ``acc`` (m/s², sensor frame), ``gyr`` (rad/s, sensor), ``mag`` (µT, sensor), ``baro`` (Pa) — ``None`` when not

@@ -22,12 +22,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["UwbModel", "distance", "uwb_range"]
 
 
 @dataclass(frozen=True)
-class UwbModel:
+class UwbModel(ResultMixin):
     """Error model of a UWB range (all in m, probabilities per sample)."""
 
     noise_std: float = 0.05

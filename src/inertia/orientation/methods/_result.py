@@ -8,11 +8,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from inertia.core.results import ResultMixin
+
 __all__ = ["BatchResult"]
 
 
 @dataclass(frozen=True, eq=False)
-class BatchResult:
+class BatchResult(ResultMixin):
     """The outputs of one orientation method over ``n`` samples; ``None`` where the method has no such output.
 
     Attributes

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.orientation._params import MethodParams, Param, check_params, check_rate, params_dataclass
 from inertia.orientation.methods._frames import NWU_TO_ENU, acc_quat, accmag_quat, nwu_to_enu
 
@@ -77,7 +78,7 @@ _SCALAR_BELOW = 24  # batch size under which madgwick_many runs job by job (nump
 
 
 @dataclass
-class MadgwickState:
+class MadgwickState(ResultMixin):
     """Filter state: the sensor-to-NWU quaternion the filter works with (``q_nwu``, ``[w, x, y, z]``)."""
 
     q_nwu: list[float] | None = None

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.orientation._params import MethodParams, Param, check_rate, params_dataclass
 from inertia.orientation.methods._result import BatchResult
 
@@ -156,7 +157,7 @@ def vqf_batch(
 
 
 @dataclass
-class VQFState:
+class VQFState(ResultMixin):
     """The online filter's full state: the package's ``vqf.VQF.state`` (a dict of lists and floats, keys as
     ``vqf.pyvqf.PyVQFState``'s fields), copied; assigning it back restores the filter exactly."""
 
