@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
+from sklearn.base import BaseEstimator
 
 from inertia.core import rotations
 from inertia.core.errors import ValidationError
@@ -61,7 +62,7 @@ class AxisFit(ResultMixin):
     samples: int
 
 
-class SensorToSegment:
+class SensorToSegment(BaseEstimator):
     """Sensor-to-segment calibration from a static pose and an optional functional movement.
 
     Parameters
@@ -70,6 +71,21 @@ class SensorToSegment:
         the static pose (e.g. ``"y"`` for a femur axis pointing towards the hip while standing).
     functional_axis : segment axis about which the functional movement turns (``"x"``/``"y"``/``"z"``); its sign
         is fixed by ``functional_sign_hint`` (a sensor-frame vector the axis should point along, optional).
+
+    Attributes
+    ----------
+    q_segment_to_sensor_ : ``(4,)`` ``[w, x, y, z]``, the segment-to-sensor rotation.
+    heading_determined_ : whether a functional movement fixed the heading about the vertical axis.
+    static_spread_deg_ : RMS angle (deg) of the static accelerations about their mean direction.
+    functional_planarity_ : second / first singular value of the functional gyroscope samples (fitted with one).
+
+    Notes
+    -----
+    A scikit-learn estimator for its conventions (``get_params``/``set_params``/``clone``, parameters stored
+    untouched and checked in :meth:`fit`, which returns ``self``, learned state in ``*_``), but left out of
+    scikit-learn's ``parametrize_with_checks``: ``fit`` takes two arrays of different lengths (a static pose and
+    a functional movement) rather than ``X, y`` with one row per sample, and it has :meth:`apply` on orientations
+    instead of ``predict``/``transform`` on rows of ``X``, so the checks' calling pattern does not apply.
     """
 
     def __init__(self, vertical_axis: str = "z", functional_axis: str = "x",
