@@ -21,6 +21,8 @@ from inertia.orientation import registry as orientation_registry
 
 # public dataclasses that are not results, with the reason (anything else must inherit ResultMixin)
 NOT_RESULTS = {
+    "inertia.evaluation.folds.FoldRule": "a protocol's configuration (a splitter and its options), not a result",
+    "inertia.evaluation.protocol.Protocol": "a protocol: which items, folds, metric and grid (holds callables)",
     "inertia.core.stream.Channel": "part of a SensorStream; persisted by the stream formats (npz, Parquet)",
     "inertia.body.motion.Motion": "an array container with its own exact npz format (Motion.save/load)",
     "inertia.io.bvh.BvhData": "a parsed file; its persistence is the BVH format (inertia.body writes it)",
@@ -38,8 +40,7 @@ NOT_RESULTS = {
     "inertia.batch.pipelines.OrientationPipeline": "a configured pipeline; the run records its fingerprint",
 }
 # owned by the evaluation slice, which adopts ResultMixin when the benchmark moves to inertia.evaluation
-NOT_YET = {"inertia.orientation.benchmark.TrialScore", "inertia.orientation.benchmark.MethodResult",
-           "inertia.orientation.benchmark.BenchmarkResult"}
+NOT_YET: set[str] = set()
 
 
 def _qual(cls: type) -> str:
@@ -168,7 +169,11 @@ def _value(hint: Any, name: str) -> Any:
     if origin is list:
         return [_value(args[0], name)] if args else []
     if origin in (dict, typing.get_origin(typing.Mapping[str, Any])) or hint is dict:
+        if len(args) == 2 and args[1] not in (Any, float, object):
+            return {"k": _value(args[1], name)}
         return {"k": 1.5, "nan": np.nan}
+    if dataclasses.is_dataclass(hint):
+        return _example(f"{hint.__module__}.{hint.__qualname__}", hint)
     raise LookupError(f"no generated value for {name}: {hint}")
 
 

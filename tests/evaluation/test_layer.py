@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -90,7 +91,7 @@ def test_result_table_round_trip_markdown_pandas_and_figure():
     t = ResultTable(["method", "rmse", "n"], [["vqf", 2.6981, 17], ["tilt", None, 3], ["x", float("nan"), 1]],
                     title="BROAD", units={"rmse": "deg"})
     back = ResultTable.from_json(t.to_json())
-    assert back.rows[0] == ["vqf", 2.6981, 17] and back.rows[2][1] is None and back.units == {"rmse": "deg"}
+    assert back.rows[0] == ["vqf", 2.6981, 17] and math.isnan(back.rows[2][1]) and back.units == {"rmse": "deg"}
     md = t.to_markdown()
     assert "| method | rmse (deg) | n |" in md and "| vqf | 2.70 | 17 |" in md and "| tilt | – | 3 |" in md
     assert t.to_pandas().loc["vqf", "rmse"] == pytest.approx(2.6981)
@@ -100,7 +101,7 @@ def test_result_table_round_trip_markdown_pandas_and_figure():
         t.plot("total")
     with pytest.raises(ValidationError, match="do not have 3 cells"):
         ResultTable(["a", "b", "c"], [[1, 2]])
-    with pytest.raises(ValidationError, match="not a result table"):
+    with pytest.raises(ValidationError, match="columns"):  # a field missing: named
         ResultTable.from_json(json.dumps({"rows": []}))
 
 

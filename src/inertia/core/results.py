@@ -259,6 +259,8 @@ def _decode(v: Any, hint: Any, where: str) -> Any:
     if origin in (typing.Union, types.UnionType):
         if v is None and type(None) in args:
             return None
+        if type(v) in (int, str, bool) and type(v) in args:  # the exact JSON type first: 17 stays an int
+            return v
         last: ValidationError | None = None
         for a in (a for a in args if a is not type(None)):
             try:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 try:
     import pandas as pd
@@ -56,7 +57,7 @@ class ItemDataset(Dataset):
 
 
 @dataclass
-class FoldResult:
+class FoldResult(ResultMixin):
     """One outer fold: what was chosen on its training items and what it scored on its test items."""
 
     train: list[str]
@@ -67,7 +68,7 @@ class FoldResult:
 
 
 @dataclass
-class NestedResult:
+class NestedResult(ResultMixin):
     """Every outer fold of :func:`nested_cross_validate`; ``scores`` joins the folds' test scores."""
 
     metric: str

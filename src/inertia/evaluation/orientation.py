@@ -27,16 +27,16 @@ and in the fixed variant as ``madgwick_fixed``; the ``ahrs`` package (fixed vari
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from inertia.core.errors import DatasetError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import SensorStream
 from inertia.datasets import Item, list_items, load_item
 from inertia.evaluation.crossval import ItemDataset, nested_cross_validate
@@ -52,7 +52,7 @@ GROUPS = ("all", "undisturbed", "disturbed")
 
 
 @dataclass
-class TrialScore:
+class TrialScore(ResultMixin):
     """One method/setting on one trial: RMSEs (deg; ``None`` where not comparable) and the bookkeeping."""
 
     total_rmse_deg: float | None
@@ -65,7 +65,7 @@ class TrialScore:
 
 
 @dataclass
-class MethodResult:
+class MethodResult(ResultMixin):
     """One method at one setting over the benchmark."""
 
     method: str
@@ -79,7 +79,7 @@ class MethodResult:
 
 
 @dataclass
-class BenchmarkResult:
+class BenchmarkResult(ResultMixin):
     """The whole benchmark: per method/setting results, the trial split, timing and notes."""
 
     dataset: str
@@ -92,23 +92,6 @@ class BenchmarkResult:
     repoimu: dict[str, Any]
     notes: list[str]
 
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent, allow_nan=False, default=_json_default)
-
-    @classmethod
-    def from_json(cls, s: str) -> BenchmarkResult:
-        d = json.loads(s)
-        methods = {}
-        for k, m in d["methods"].items():
-            m = dict(m)
-            m["trials"] = {t: TrialScore(**v) for t, v in m["trials"].items()}
-            methods[k] = MethodResult(**m)
-        d["methods"] = methods
-        return cls(**d)
-
     def table(self) -> list[dict[str, Any]]:
         """Rows ``{key, method, setting, dims, group means..., throughput}`` for printing."""
         rows = []
@@ -120,12 +103,6 @@ class BenchmarkResult:
             row["throughput"] = m.throughput_samples_per_s
             rows.append(row)
         return rows
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(type(o).__name__)
 
 
 def _f(x: float) -> float | None:

@@ -6,12 +6,12 @@ will provide them (plain dataclass fields), so switching to ``inertia.core.resul
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -24,7 +24,7 @@ Cell = float | int | str | None
 
 
 @dataclass
-class ResultTable:
+class ResultTable(ResultMixin):
     """Rows of named columns (a method per row, a metric per column), with the units in ``units``.
 
     Parameters
@@ -49,30 +49,6 @@ class ResultTable:
         if bad:
             raise ValidationError(f"result table rows {bad} do not have {len(self.columns)} cells (columns "
                                   f"{self.columns})")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain types only (JSON-ready)."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> ResultTable:
-        """Inverse of :meth:`to_dict`."""
-        return cls(columns=list(d["columns"]), rows=[list(r) for r in d["rows"]], title=d.get("title", ""),
-                   units=dict(d.get("units", {})))
-
-    def to_json(self, indent: int | None = 2) -> str:
-        """JSON text; a non-finite number is written as ``null``."""
-        d = self.to_dict()
-        d["rows"] = [[None if isinstance(c, float) and not math.isfinite(c) else c for c in r] for r in d["rows"]]
-        return json.dumps(d, indent=indent, allow_nan=False)
-
-    @classmethod
-    def from_json(cls, text: str) -> ResultTable:
-        """Inverse of :meth:`to_json`."""
-        try:
-            return cls.from_dict(json.loads(text))
-        except (ValueError, KeyError, TypeError) as exc:
-            raise ValidationError(f"not a result table JSON: {exc}") from exc
 
     def to_markdown(self, digits: int = 2) -> str:
         """A Markdown table, numbers with ``digits`` decimals, ``–`` for a missing value."""
