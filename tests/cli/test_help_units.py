@@ -22,6 +22,8 @@ HELP_WORDS: dict[str, list[str]] = {
     "body show": ["metres", "Z up", "cm"],
     "body animate": ["metres", "Z up", "frames per second", "10 ms", "seconds"],
     "body export": ["centimetres", "Y up", "degrees", "1 / rate s"],
+    "legagility analyze": ["s from the first sample", "deg/s", "m/s^2", "rad/s", "sensor frame"],
+    "legagility simulate": ["m/s^2", "deg/s", "Hz", "s from the first sample"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

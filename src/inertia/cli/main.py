@@ -47,6 +47,8 @@ GROUPS: list[tuple[str, str, str]] = [
     ("datasets", "datasets", "The data home ($INERTIA_DATA): list, fetch and verify the known datasets."),
     ("orientation", "orientation", "Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark."),
     ("body", "body", "Body model: stick figures, BVH export, virtual sensors from motion capture."),
+    ("legagility", "legagility", "Leg agility (UPDRS, thesis ch. 4): analyse two thigh IMUs, simulate sessions with "
+     "ground truth."),
 ]
 
 

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
+from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, SensorStream
 from inertia.orientation import estimate_orientation
 from inertia.orientation.segment import angular_velocity_about, thigh_inclination
@@ -46,7 +47,7 @@ NO_MOVEMENT = 0.08
 
 
 @dataclass
-class LegKinematics:
+class LegKinematics(ResultMixin):
     """θ (rad) and ω (rad/s) of one thigh on ``time`` (s from the first sample), the alignment found (sensor-frame
     unit vectors ``femur_axis``, ``omega_axis``, ``gravity``; ``gyr_bias`` rad/s; the rest used) and the issues."""
 

@@ -30,12 +30,13 @@ from numpy.typing import NDArray
 from scipy.signal import butter, find_peaks, sosfiltfilt
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 
 __all__ = ["Segmentation", "detect_repetitions", "lowpass", "repetitions_from_labels"]
 
 
 @dataclass
-class Segmentation:
+class Segmentation(ResultMixin):
     """Detected repetitions: ``t_S``, ``t_P``, ``t_E`` (s), ``hesitations`` per repetition, the filtered
     ``theta_f`` (rad) / ``omega_f`` (rad/s) used, and ``issues`` found on the way."""
 
