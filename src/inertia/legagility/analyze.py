@@ -39,7 +39,19 @@ def _leg_result(sensor: str, seg: Segmentation, time: np.ndarray, theta: np.ndar
     elif len(reps) != EXPECTED_REPETITIONS:
         issues.append(f"{len(reps)} repetitions found, {EXPECTED_REPETITIONS} expected: the variables are over "
                       f"the {len(reps)} found")
-    updrs = score_leg(variables) if moving and reps else None
+    task_like = True
+    if reps:
+        m = (time >= reps[0].t_S) & (time <= reps[-1].t_E)
+        low = float(np.rad2deg(np.min(seg.theta_f[m]))) if m.any() else 0.0
+        if low < -max(5.0, 0.3 * variables["Theta_mean_deg"]):
+            task_like = False
+            issues.append(f"theta goes {-low:.0f} deg below the seated rest between repetitions: not a seated "
+                          "leg-agility movement; no UPDRS estimate")
+        if len(reps) > 2 * EXPECTED_REPETITIONS:
+            task_like = False
+            issues.append(f"{len(reps)} movements, more than twice the task's {EXPECTED_REPETITIONS}: not a "
+                          "leg-agility exercise; no UPDRS estimate")
+    updrs = score_leg(variables) if moving and reps and task_like else None
     return LegResult(sensor, reps, variables, updrs, issues, alignment)
 
 
