@@ -126,3 +126,42 @@ def test_trainable_scorer_learns_the_rules():
     y = np.array([0 if i == 0 else 1 if i <= 2 else 2 if i <= 5 else 3 for i in X[:, 5]])
     est = UpdrsScorer().fit(X, y)
     assert est.score(X, y) > 0.9
+
+
+def test_one_recording_holding_both_thighs_and_madgwick(pd_session):
+    left, right = pd_session.left, pd_session.right
+    n = min(left.time.size, right.time.size)
+    both = SensorStream(left.time[:n], {
+        "a.acc": Channel(left.acc[:n], "m/s^2", "sensor", kind="acc"),
+        "a.gyr": Channel(left.gyr[:n], "rad/s", "sensor", kind="gyr"),
+        "b.acc": Channel(right.acc[:n], "m/s^2", "sensor", kind="acc"),
+        "b.gyr": Channel(right.gyr[:n], "rad/s", "sensor", kind="gyr")}, rate=1e6 / 16667)
+    res = analyze_session(both, both, left_sensor="a", right_sensor="b", method="madgwick")
+    assert res.left.sensor == "a" and res.right.sensor == "b"
+    assert len(res.left.repetitions) == 10 and res.metadata["method"] == "madgwick"
+    tru = session_truth(pd_session)
+    assert _matched(res.left, tru.left)
+
+
+def test_heel_marker_agrees_with_the_thigh_as_the_thesis_reports(pd_session):
+    from inertia.legagility.optical import compare_optical, heel_amplitudes
+
+    leg = pd_session.left
+    k = leg_kinematics(leg.stream())
+    opt = compare_optical(k.time, k.theta, k.omega, leg.heel_time - leg.time[0], leg.heel_pos[:, 2])
+    assert opt.corr_z_theta >= 0.98 and opt.corr_v_omega >= 0.93  # thesis ch. 4.3.1: 0.98-0.99, 0.93-0.98
+    assert abs(opt.lag_s) < 0.05
+    tr = leg.trajectory
+    amp = heel_amplitudes(leg.heel_time, leg.heel_pos[:, 2], tr.t_S, tr.t_P, tr.t_E)
+    # the heel rises by thigh length x sin(theta) (shank kept vertical): 0.43 m x sin(Theta)
+    expected = 0.43 * np.sin(np.deg2rad(np.array(tr.amplitude_deg)))
+    np.testing.assert_allclose(amp.A, expected, rtol=0.02)
+    assert all(s > 0 for s in amp.S)
+
+
+def test_evaluation_protocol_scores_a_few_sessions():
+    from inertia.legagility.protocols.simulated import evaluate_simulated, match_peaks
+
+    assert match_peaks(np.array([1.0, 2.0, 5.0]), np.array([1.1, 2.5, 4.0])) == [(0, 0)]
+    res = evaluate_simulated(2, 1000)
+    assert res.summary["n_legs"] == 4 and res.summary["f1"] > 0.95
