@@ -38,3 +38,21 @@ def test_analyze_one_leg_reports_the_missing_one(tmp_path):
     r = run.invoke(app, ["analyze", "--right", str(tmp_path / "right.csv"), "--json", str(tmp_path / "o.json")])
     assert r.exit_code == 0 and "left leg is missing" in r.output
     assert json.loads((tmp_path / "o.json").read_text())["left"] is None
+
+
+def test_manual_labels_override_the_detection(tmp_path):
+    run = CliRunner()
+    assert run.invoke(app, ["simulate", "--preset", "healthy", "--seed", "4", "--out", str(tmp_path)]).exit_code == 0
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    labels = [[r["t_S"], r["t_P"], r["t_E"]] for r in truth["left"]["repetitions"][:8]]
+    (tmp_path / "labels.json").write_text(json.dumps(labels))
+    left = str(tmp_path / "left.csv")
+    r = run.invoke(app, ["analyze", "--left", left, "--left-labels", str(tmp_path / "labels.json"),
+                         "--json", str(tmp_path / "o.json")])
+    assert r.exit_code == 0, r.output
+    out = json.loads((tmp_path / "o.json").read_text())["left"]
+    assert [x["t_S"] for x in out["repetitions"]] == [x[0] for x in labels]
+    assert any("manual labels" in i for i in out["issues"]) and any("8 repetitions" in i for i in out["issues"])
+    (tmp_path / "bad.json").write_text("{")
+    bad = run.invoke(app, ["analyze", "--left", left, "--left-labels", str(tmp_path / "bad.json")])
+    assert bad.exit_code != 0

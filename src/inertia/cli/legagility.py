@@ -22,6 +22,9 @@ def analyze(
                                                                           "several).")] = None,
     right_sensor: Annotated[str | None, typer.Option("--right-sensor", help="Sensor name in --right.")] = None,
     method: Annotated[str, typer.Option("--method", help="Orientation filter: vqf or madgwick.")] = "vqf",
+    left_labels: Annotated[Path | None, typer.Option("--left-labels", help="Manual labels overriding the detection: "
+                                                     "a JSON list of [t_S, t_P, t_E] in s.")] = None,
+    right_labels: Annotated[Path | None, typer.Option("--right-labels", help="Manual labels of the right leg.")] = None,
     report: Annotated[Path | None, typer.Option("--report", help="Self-contained HTML report to write.")] = None,
     json_out: Annotated[Path | None, typer.Option("--json", help="JSON result to write (truth.json's keys).")] = None,
 ) -> None:
@@ -45,8 +48,11 @@ def analyze(
     for side, path, sensor in (("left", left, left_sensor), ("right", right, right_sensor)):
         if path is not None:
             streams[side], names[side] = read_thigh(path, sensor)
+    labels = {side: _labels(p, opt) for side, p, opt in (("left", left_labels, "--left-labels"),
+                                                          ("right", right_labels, "--right-labels"))}
     res = analyze_session(streams.get("left"), streams.get("right"), left_sensor=names.get("left"),
-                          right_sensor=names.get("right"), method=method)
+                          right_sensor=names.get("right"), method=method, left_labels=labels["left"],
+                          right_labels=labels["right"])
     for side in ("left", "right"):
         leg = getattr(res, side)
         if leg is None:
@@ -64,6 +70,22 @@ def analyze(
     if report is not None:
         write_report(report, res)
         say(f"wrote {report}")
+
+
+def _labels(path: Path | None, option: str) -> list[list[float]] | None:
+    import json
+
+    from inertia.core.errors import FileFormatError
+
+    if path is None:
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FileFormatError(path, f"{option}: expected a JSON list of [t_S, t_P, t_E] ({exc})") from None
+    if not isinstance(data, list) or not all(isinstance(r, list) and len(r) == 3 for r in data):
+        raise FileFormatError(path, f"{option}: expected a JSON list of [t_S, t_P, t_E] in s")
+    return data
 
 
 @app.command()
