@@ -1,9 +1,10 @@
 """UPDRS leg-agility score 0-4 (thesis Table 4.1) as explicit rules, and a trainable scorer.
 
 Table 4.1 names five observations; each becomes a rule with written thresholds on the variables of
-:mod:`inertia.legagility.features`, and the score is the highest any rule gives (``rule`` names it). The
-thresholds were fixed when this module was written, before any evaluation seed was run (docs/legagility.md names
-the tuning and evaluation seeds); the simulator's true scores come from the same rules applied to its true events.
+:mod:`inertia.legagility.features`, and the score is the highest any rule gives (``rule`` names every rule that
+gives it). The thresholds were fixed when this module was written, before any evaluation seed was run
+(docs/legagility.md names the tuning and evaluation seeds); the simulator's true scores come from the same
+rules applied to its true events.
 
 | rule | 0 | 1 | 2 | 3 | 4 |
 |---|---|---|---|---|---|
@@ -94,10 +95,11 @@ RULES = {"amplitude": _amplitude, "slowing": _slowing, "hesitations": _hesitatio
 def score_leg(variables: Mapping[str, Any]) -> UpdrsEstimate:
     """The Table 4.1 score of one leg from its variables (:func:`inertia.legagility.features.leg_variables`)."""
     reasons = {name: {"score": s, "why": why} for name, (s, why) in ((n, f(variables)) for n, f in RULES.items())}
-    best = max(reasons, key=lambda n: reasons[n]["score"])
-    score = int(reasons[best]["score"])
-    rule = reasons[best]["why"] if score > 0 else "no rule fired: regular, constant movement"
-    return UpdrsEstimate(score=score, rule=f"{best}: {rule}" if score > 0 else rule, reasons=reasons)
+    score = max(int(r["score"]) for r in reasons.values())
+    if score == 0:
+        return UpdrsEstimate(score=0, rule="no rule fired: regular, constant movement", reasons=reasons)
+    fired = "; ".join(f"{n}: {r['why']}" for n, r in reasons.items() if r["score"] == score)
+    return UpdrsEstimate(score=score, rule=fired, reasons=reasons)
 
 
 def features_row(variables: Mapping[str, Any]) -> list[float]:
