@@ -88,7 +88,7 @@ def test_hesitation_is_not_a_new_repetition():
 def _stream(leg, gyr_scale=1.0, start=0):
     return SensorStream(leg.time[start:], {"t.acc": Channel(leg.acc[start:], "m/s^2", "sensor", kind="acc"),
                                            "t.gyr": Channel(leg.gyr[start:] * gyr_scale, "rad/s", "sensor",
-                                                            kind="gyr")}, rate=leg.rate if False else 1e6 / 16667)
+                                                            kind="gyr")}, rate=1e6 / 16667)
 
 
 def test_bad_input_is_reported(pd_session):
