@@ -23,7 +23,8 @@ from inertia.orientation import registry as orientation_registry
 NOT_RESULTS = {
     "inertia.evaluation.folds.FoldRule": "a protocol's configuration (a splitter and its options), not a result",
     "inertia.evaluation.protocol.Protocol": "a protocol: which items, folds, metric and grid (holds callables)",
-    "inertia.core.stream.Channel": "part of a SensorStream; persisted by the stream formats (npz, Parquet)",
+    "inertia.core.channels.Channel": "part of a SensorStream; persisted by the stream formats (npz, Parquet)",
+    "inertia.core.parts.StreamParts": "a stream taken apart between the stream files/converters and SensorStream",
     "inertia.body.motion.Motion": "an array container with its own exact npz format (Motion.save/load)",
     "inertia.io.bvh.BvhData": "a parsed file; its persistence is the BVH format (inertia.body writes it)",
     "inertia.core.npz.ChannelSpec": "an npz header record (owned by the persistence module)",

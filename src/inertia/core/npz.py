@@ -34,16 +34,19 @@ from numpy.typing import NDArray
 
 from inertia.core import units
 from inertia.core.atomic import atomic_write
+from inertia.core.channels import KIND_DTYPES, KINDS, NAME_RE, Channel
 from inertia.core.errors import FileFormatError, InertiaWarning, ValidationError
+from inertia.core.intervals import Interval
 from inertia.core.npzsafe import MAX_JSON_BYTES, Member, NpzArchive, check_regular_file, memory_limit, open_npz
-from inertia.core.stream import _KIND_DTYPES, _NAME_RE, KINDS, Channel, Interval, SensorStream, _jsonable
+from inertia.core.parts import StreamLike, StreamParts, check_regular
+from inertia.core.results import to_jsonable
 
 __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "ChannelSpec",
     "StreamHeader",
-    "build_stream",
+    "build_parts",
     "check_time",
     "memory_limit",
     "check_regular_file",
@@ -94,8 +97,9 @@ def _fail(path: Path | None, reason: str, field: str | None = None) -> NoReturn:
 
 
 # ---- header ---------------------------------------------------------------------------------------------------
-def stream_header(stream: SensorStream) -> dict[str, Any]:
-    """The JSON header of ``stream`` (what :func:`validate_header` accepts back)."""
+def stream_header(stream: StreamLike) -> dict[str, Any]:
+    """The JSON header of ``stream`` (a ``SensorStream`` or its :class:`~inertia.core.parts.StreamParts`; what
+    :func:`validate_header` accepts back)."""
     return {
         "format": FORMAT,
         "version": FORMAT_VERSION,
@@ -104,7 +108,7 @@ def stream_header(stream: SensorStream) -> dict[str, Any]:
                           "dtype": c.data.dtype.str, "shape": list(c.data.shape)}
                      for nm, c in stream.channels.items()},
         "intervals": [i.to_dict() for i in stream.intervals],
-        "metadata": _jsonable(stream.metadata),
+        "metadata": to_jsonable(stream.metadata),
     }
 
 
@@ -132,7 +136,7 @@ def _check_keys(path: Path | None, obj: Mapping[str, Any], keys: Sequence[str], 
 
 
 def _channel_spec(path: Path | None, name: Any, spec: Any) -> ChannelSpec:
-    if not isinstance(name, str) or not _NAME_RE.match(name):
+    if not isinstance(name, str) or not NAME_RE.match(name):
         _fail(path, f"channel name {name!r} must be '<sensor>.<quantity>' (letters, digits, '_' or '-')", "channels")
     if not isinstance(spec, dict):
         _fail(path, f"a channel spec must be a JSON object, got {type(spec).__name__}", name)
@@ -153,7 +157,7 @@ def _channel_spec(path: Path | None, name: Any, spec: Any) -> ChannelSpec:
     comps = spec["components"]
     if not isinstance(comps, list) or not all(isinstance(c, str) for c in comps):
         _fail(path, f"components must be a list of strings, got {comps!r}", name)
-    expected = _KIND_DTYPES.get(kind, np.dtype(np.float64))
+    expected = KIND_DTYPES.get(kind, np.dtype(np.float64))
     dtype = _dtype(path, spec["dtype"], name)
     if dtype.kind != expected.kind or dtype.itemsize != expected.itemsize:
         _fail(path, f"dtype {spec['dtype']!r} does not fit kind {kind!r} (expected {expected.name})", name)
@@ -268,9 +272,12 @@ def check_time(path: str | PathLike[str] | None, time: NDArray[Any], n: int | No
             _fail(p, f"time must be strictly increasing; sample {k} ({time[k]!r}) follows {time[k - 1]!r}", "time")
 
 
-def build_stream(path: str | PathLike[str] | None, header: StreamHeader, time: NDArray[Any],
-                 datas: Sequence[NDArray[Any]]) -> SensorStream:
-    """The stream of a validated header, its time and one array per channel (in header order, declared shapes)."""
+def build_parts(path: str | PathLike[str] | None, header: StreamHeader, time: NDArray[Any],
+                datas: Sequence[NDArray[Any]]) -> StreamParts:
+    """The stream parts of a validated header, its time and one array per channel (in header order, declared
+    shapes), checked as the stream's constructor will check them, so that
+    :meth:`SensorStream.from_parts <inertia.core.stream.SensorStream.from_parts>` accepts them; every failure is a
+    :class:`~inertia.core.errors.FileFormatError` naming the file and the field."""
     p = None if path is None else Path(path)
     check_time(p, time, header.n)
     chans = {}
@@ -282,10 +289,12 @@ def build_stream(path: str | PathLike[str] | None, header: StreamHeader, time: N
         except ValidationError as exc:
             _fail(p, str(exc), nm)
     _warn_impossible(p, chans)
-    try:
-        return SensorStream(time, chans, rate=header.rate, intervals=header.intervals, metadata=header.metadata)
-    except ValidationError as exc:
-        _fail(p, str(exc), "rate" if "rate" in str(exc) else "header")
+    if header.rate is not None:
+        try:
+            check_regular(np.asarray(time, dtype=np.float64), header.rate)
+        except ValidationError as exc:
+            _fail(p, str(exc), "rate")
+    return StreamParts(time, chans, header.rate, header.intervals, header.metadata)
 
 
 def _warn_impossible(path: Path | None, chans: Mapping[str, Channel]) -> None:
@@ -302,8 +311,9 @@ def _warn_impossible(path: Path | None, chans: Mapping[str, Channel]) -> None:
 
 
 # ---- .npz ------------------------------------------------------------------------------------------------------
-def write(stream: SensorStream, path: str | PathLike[str]) -> Path:
-    """Write ``stream`` to ``path`` as a compressed ``.npz`` atomically (see :mod:`inertia.core.atomic`)."""
+def write(stream: StreamLike, path: str | PathLike[str]) -> Path:
+    """Write ``stream`` (a ``SensorStream`` or its parts) to ``path`` as a compressed ``.npz`` atomically (see
+    :mod:`inertia.core.atomic`)."""
     path = Path(path)
     arrays = {"header": np.frombuffer(json.dumps(stream_header(stream)).encode(), dtype=np.uint8),
               "time": stream.time}
@@ -313,7 +323,7 @@ def write(stream: SensorStream, path: str | PathLike[str]) -> Path:
     return path
 
 
-def _read_archive(z: NpzArchive) -> SensorStream:
+def _read_archive(z: NpzArchive) -> StreamParts:
     path = z.path
     if "header.npy" not in z.entries:
         _fail(path, "not an inertia stream file: the .npz has no header member "
@@ -332,7 +342,7 @@ def _read_archive(z: NpzArchive) -> SensorStream:
     time = z.read(members["time"])
     check_time(path, time, header.n)
     datas = [z.read(members[f"ch{k}"]) for k in range(len(header.channels))]
-    return build_stream(path, header, time, datas)
+    return build_parts(path, header, time, datas)
 
 
 def _check_members(path: Path, header: StreamHeader, members: Mapping[str, Member]) -> None:
@@ -348,7 +358,8 @@ def _check_members(path: Path, header: StreamHeader, members: Mapping[str, Membe
                         f"shape {spec.shape}", nm)
 
 
-def read(path: str | PathLike[str]) -> SensorStream:
-    """Read a stream written by :func:`write`; validated before any data is read (see the module docstring)."""
+def read(path: str | PathLike[str]) -> StreamParts:
+    """The parts of a stream written by :func:`write` (``SensorStream.load`` assembles them); validated before any
+    data is read (see the module docstring)."""
     with open_npz(path, what="an inertia stream file") as z:
         return _read_archive(z)

@@ -1,4 +1,4 @@
-"""Parquet persistence of :class:`~inertia.core.stream.SensorStream` (optional: needs ``pyarrow``).
+"""Parquet persistence of a :class:`~inertia.core.stream.SensorStream`'s parts (optional: needs ``pyarrow``).
 
 Layout: one column ``time`` and one column per channel component (``"<channel>[<component>]"``, or the bare
 channel name for a scalar channel); the stream header (units, frames, kinds, intervals, metadata) is stored as
@@ -17,7 +17,7 @@ import hashlib
 import json
 from os import PathLike
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -25,9 +25,7 @@ from inertia.core import npz
 from inertia.core.atomic import atomic_write
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.npzsafe import parse_json
-
-if TYPE_CHECKING:
-    from inertia.core.stream import SensorStream
+from inertia.core.parts import StreamLike, StreamParts
 
 _HEADER_KEY = b"inertia"
 _DIGEST_KEY = b"inertia.sha256"
@@ -52,8 +50,9 @@ def _columns(name: str, width: int, comps: tuple[str, ...], ndim: int) -> list[s
     return [f"{name}[{c}]" for c in (comps or [str(i) for i in range(width)])]
 
 
-def write(stream: SensorStream, path: str | PathLike[str]) -> Path:
-    """Write ``stream`` to ``path`` as Parquet atomically (see :mod:`inertia.core.atomic`)."""
+def write(stream: StreamLike, path: str | PathLike[str]) -> Path:
+    """Write ``stream`` (a ``SensorStream`` or its parts) to ``path`` as Parquet atomically (see
+    :mod:`inertia.core.atomic`)."""
     pa, pq = _pyarrow()
     path = Path(path)
     cols = {"time": stream.time}
@@ -125,8 +124,9 @@ def _check_schema(path: Path, pa: Any, schema: Any, header: npz.StreamHeader, n_
     return list(expected)
 
 
-def read(path: str | PathLike[str]) -> SensorStream:
-    """Read a stream written by :func:`write`; validated before any data is converted (see the module docstring)."""
+def read(path: str | PathLike[str]) -> StreamParts:
+    """The parts of a stream written by :func:`write` (``SensorStream.load`` assembles them); validated before any
+    data is converted (see the module docstring)."""
     pa, pq = _pyarrow()
     path = npz.check_regular_file(path)
     try:
@@ -168,4 +168,4 @@ def read(path: str | PathLike[str]) -> SensorStream:
             for k, col in enumerate(cols):
                 data[:, k] = arrays[col]
         datas.append(np.asarray(data, dtype=spec.dtype))
-    return npz.build_stream(path, header, arrays["time"], datas)
+    return npz.build_parts(path, header, arrays["time"], datas)

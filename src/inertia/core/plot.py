@@ -13,17 +13,39 @@ the ``*_deg`` functions here return degrees, as their names say.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations
+from inertia.core.channels import Channel
 from inertia.core.errors import ValidationError
 from inertia.core.masks import runs
-from inertia.core.stream import SensorStream
+from inertia.core.parts import StreamLike
 
-__all__ = ["angle_error_deg", "plot_orientation", "plot_stream", "quantity_groups", "unwrapped_ypr_deg"]
+__all__ = ["PlotStream", "angle_error_deg", "plot_orientation", "plot_stream", "quantity_groups",
+           "unwrapped_ypr_deg"]
+
+
+class PlotStream(StreamLike, Protocol):
+    """The part of :class:`~inertia.core.stream.SensorStream`'s API the figures use (this module sits below the
+    stream, whose ``plot`` method calls it, so it names the methods instead of importing the class)."""
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def channel_names(self) -> list[str]: ...
+
+    def channel(self, name: str) -> Channel: ...
+
+    def __getitem__(self, name: str) -> NDArray[Any]: ...
+
+    def valid(self, name: str | None = None) -> NDArray[np.bool_]: ...
+
+    def select(self, sensors: str | Sequence[str] | None = None,
+               channels: str | Sequence[str] | None = None) -> PlotStream: ...
 
 GAP_COLOR = "0.85"
 _STEP_KINDS = ("label", "mask")
@@ -48,7 +70,7 @@ def _target_axes(ax: Any, n_axes: int, what: str, figsize: tuple[float, float] |
     return axes[0].figure, axes
 
 
-def quantity_groups(stream: SensorStream) -> dict[tuple[str, str], list[str]]:
+def quantity_groups(stream: PlotStream) -> dict[tuple[str, str], list[str]]:
     """Channels by the axis they share in :func:`plot_stream`: ``{(kind or quantity, unit): [channel, ...]}``."""
     groups: dict[tuple[str, str], list[str]] = {}
     for nm, ch in stream.channels.items():
@@ -65,7 +87,7 @@ def _shade_gaps(ax: Any, time: NDArray[np.float64], bad: NDArray[np.bool_]) -> N
 
 
 def plot_stream(
-    stream: SensorStream,
+    stream: PlotStream,
     channels: str | Sequence[str] | None = None,
     *,
     ax: Any = None,
@@ -123,7 +145,7 @@ def plot_stream(
     return fig
 
 
-def _quat_channel(stream: SensorStream, channel: str | None) -> str:
+def _quat_channel(stream: PlotStream, channel: str | None) -> str:
     if channel is not None:
         if stream.channel(channel).kind != "quat":
             raise ValidationError(f"channel {channel!r} is of kind {stream.channel(channel).kind!r}, not a quaternion "
@@ -160,7 +182,7 @@ def angle_error_deg(q: ArrayLike, q_ref: ArrayLike) -> NDArray[np.float64]:
 
 
 def plot_orientation(
-    stream: SensorStream,
+    stream: PlotStream,
     channel: str | None = None,
     *,
     reference: str | ArrayLike | None = None,

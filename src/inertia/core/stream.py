@@ -19,9 +19,7 @@ from __future__ import annotations
 import fnmatch
 import itertools
 import numbers
-import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -30,153 +28,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inertia.core import rotations, units
-from inertia.core.errors import ValidationError
+from inertia.core.channels import KINDS, NAME_RE, Channel
+from inertia.core.channels import readonly as _readonly
+from inertia.core.errors import FileFormatError, ValidationError
+from inertia.core.intervals import Interval
 from inertia.core.masks import runs
-from inertia.core.results import ResultMixin, to_jsonable
+from inertia.core.parts import StreamParts, check_regular
+from inertia.core.results import to_jsonable
 
-__all__ = ["Channel", "Interval", "SensorStream"]
-
-_NAME_RE = re.compile(r"^[A-Za-z0-9_\-]+\.[A-Za-z0-9_\-]+$")
-
-KINDS = ("acc", "gyr", "mag", "quat", "pos", "vel", "baro", "rss", "range", "angle", "label", "mask", "other")
-"""Known channel kinds. ``quat`` channels are resampled by slerp, ``label``/``mask`` by previous value."""
-
-_DEFAULT_COMPONENTS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
-
-
-def _readonly(a: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
-    arr = np.array(a, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
-
-
-_KIND_DTYPES = {"label": np.dtype(np.int64), "mask": np.dtype(np.bool_)}
-_FLOAT64 = np.dtype(np.float64)
-_UNIT_CACHE: dict[str, str] = {}
-
-
-def _channel_unit(unit: Any) -> str:
-    """``units.normalize_unit(unit)``, memoised for strings (the function is pure; errors are not cached)."""
-    if type(unit) is str:
-        u = _UNIT_CACHE.get(unit)
-        if u is None:
-            u = units.normalize_unit(unit)
-            if len(_UNIT_CACHE) < 4096:
-                _UNIT_CACHE[unit] = u
-        return u
-    return units.normalize_unit(unit)
-
-
-def _default_components(width: int) -> tuple[str, ...]:
-    comps = _DEFAULT_COMPONENTS.get(width)
-    return comps if comps is not None else tuple(str(i) for i in range(width))
-
-
-@dataclass(frozen=True, eq=False, init=False)
-class Channel:
-    """One channel of a stream.
-
-    Parameters
-    ----------
-    data : array, shape ``(n,)`` or ``(n, k)``; float (NaN = missing) except for ``kind="label"`` (int codes).
-    unit : unit string (see :mod:`inertia.core.units`), ``"1"`` for dimensionless, ``"a.u."`` when the source
-        gives no physical unit.
-    frame : the frame the components are expressed in: ``"sensor"`` (the sensor's own axes), ``"world"``
-        (the project's Z-up world), ``"ENU"``, ``"segment"``, or ``"none"`` for scalars.
-    components : component names, e.g. ``("x", "y", "z")`` or ``("w", "x", "y", "z")`` (defaults from the width).
-    kind : what the channel measures (one of :data:`KINDS`).
-    """
-
-    data: NDArray[Any]
-    unit: str = "1"
-    frame: str = "sensor"
-    components: tuple[str, ...] = ()
-    kind: str = "other"
-
-    def __init__(
-        self,
-        data: NDArray[Any],
-        unit: str = "1",
-        frame: str = "sensor",
-        components: tuple[str, ...] = (),
-        kind: str = "other",
-    ) -> None:
-        # the dataclass __init__ + __post_init__ in one pass: every field is written once, with one dict update
-        # (a frozen dataclass: its own __setattr__ refuses)
-        if kind not in KINDS:
-            raise ValidationError(f"unknown channel kind {kind!r}; expected one of {', '.join(KINDS)}")
-        dtype = _KIND_DTYPES.get(kind, _FLOAT64)
-        # an ndarray of the right dtype that is already read-only is kept as it is (no copy): readers hand over
-        # read-only views of one parsed block; anything else is copied once into a read-only array
-        if not (isinstance(data, np.ndarray) and data.dtype == dtype and not data.flags.writeable):
-            try:
-                data = _readonly(data, dtype)
-            except (TypeError, ValueError) as exc:
-                raise ValidationError(f"channel data must be numeric ({dtype.type.__name__}): {exc}") from None
-        ndim = data.ndim
-        if ndim != 1 and ndim != 2:
-            raise ValidationError(f"channel data must have shape (n,) or (n, k), got {data.shape}")
-        unit = _channel_unit(unit)
-        width = 1 if ndim == 1 else data.shape[1]
-        given = tuple(components)
-        if given:
-            comps = given
-        elif ndim == 1:
-            comps = ()
-        else:
-            comps = _default_components(width)
-        if comps and len(comps) != width:
-            raise ValidationError(f"{len(comps)} component names given for a channel of width {width}")
-        self.__dict__.update(data=data, unit=unit, frame=frame, components=comps, kind=kind)
-
-    @property
-    def width(self) -> int:
-        """Number of components (1 for a scalar channel)."""
-        return 1 if self.data.ndim == 1 else self.data.shape[1]
-
-    def replace(self, **changes: Any) -> Channel:
-        """A copy with some fields replaced."""
-        kw = {"data": self.data, "unit": self.unit, "frame": self.frame, "components": self.components,
-              "kind": self.kind}
-        kw.update(changes)
-        return Channel(**kw)
-
-    def to_si(self) -> Channel:
-        """This channel in the SI unit of its dimension (``a.u.`` and SI channels are returned as they are)."""
-        si = units.si_unit_of(self.unit)
-        if si == self.unit or self.kind in ("label", "mask"):
-            return self
-        return self.replace(data=units.convert(self.data, self.unit, si), unit=si)
-
-
-@dataclass(frozen=True, order=True)
-class Interval(ResultMixin):
-    """A labelled time interval ``[start, stop]`` in seconds (``stop == start`` for an instant event).
-
-    ``track`` groups intervals (``"activity"``, ``"repetition"``, ``"event"``, ...); ``attrs`` holds extra
-    JSON-serialisable facts (e.g. the original label code).
-    """
-
-    start: float
-    stop: float
-    label: str
-    track: str = "activity"
-    attrs: Mapping[str, Any] = field(default_factory=dict, compare=False)
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.start) and np.isfinite(self.stop)) or self.stop < self.start:
-            raise ValidationError(f"interval needs finite start <= stop, got [{self.start}, {self.stop}]")
-        object.__setattr__(self, "start", float(self.start))
-        object.__setattr__(self, "stop", float(self.stop))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"start": self.start, "stop": self.stop, "label": self.label, "track": self.track,
-                "attrs": dict(self.attrs)}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> Interval:
-        return cls(d["start"], d["stop"], d["label"], d.get("track", "activity"), d.get("attrs", {}))
-
+# Channel, Interval and KINDS live below this module (core.channels, core.intervals) so that the stream files and
+# converters build them without importing the stream; they are re-exported here, where they have always been
+__all__ = ["KINDS", "Channel", "Interval", "SensorStream"]
 
 def _check_rate(rate: Any) -> float:
     """``rate`` as a float when it is a finite positive number of Hz, else :class:`ValidationError`."""
@@ -222,19 +84,12 @@ class SensorStream:
                     f"({float(t[bad])!r} -> {float(t[bad + 1])!r}). Sort, drop or merge the samples first."
                 )
         if rate is not None:
-            if t.size > 1:
-                expected = t[0] + np.arange(t.size) / rate
-                err = float(np.max(np.abs(t - expected)))
-                if err > 1e-3 / rate + 1e-9 * abs(t[-1]):
-                    raise ValidationError(
-                        f"time is not regular at rate {rate} Hz (off by up to {err:.3g} s); pass rate=None for "
-                        "irregular timestamps, or resample()"
-                    )
+            check_regular(t, rate)
         chans: dict[str, Channel] = {}
         for name, ch in channels.items():
             if not isinstance(ch, Channel):
                 raise ValidationError(f"channel {name!r} must be a Channel, got {type(ch).__name__}")
-            if not _NAME_RE.match(name):
+            if not NAME_RE.match(name):
                 raise ValidationError(
                     f"channel name {name!r} must be '<sensor>.<quantity>' (letters, digits, '_' or '-')"
                 )
@@ -279,6 +134,12 @@ class SensorStream:
             raise ValidationError(f"rate {rate:g} Hz is too high to time {n} samples from t0 = {t0} s: samples "
                                   f"{1.0 / rate:.3g} s apart are not distinct in float64 there")
         return cls(t, channels, rate=rate, intervals=intervals, metadata=metadata)
+
+    @classmethod
+    def from_parts(cls, parts: StreamParts) -> SensorStream:
+        """The stream of ``parts`` (what the stream files and converters below this module return), validated by
+        the constructor."""
+        return cls(parts.time, parts.channels, rate=parts.rate, intervals=parts.intervals, metadata=parts.metadata)
 
     def replace(self, **changes: Any) -> SensorStream:
         """A copy with some of ``time``, ``channels``, ``rate``, ``intervals``, ``metadata`` replaced."""
@@ -658,13 +519,13 @@ class SensorStream:
                 and [i.attrs for i in self._intervals] == [i.attrs for i in other._intervals]
                 and _jsonable(self._metadata) == _jsonable(other._metadata))
 
-    # ---- the ecosystem (core.pandas, core.xarray, core.plot: imported when called) ---------------------------------
+    # ---- the ecosystem (core._pandas, core._xarray, core.plot: below this module, imported when called) ------------
     def to_pandas(self) -> Any:
         """This stream as a :class:`pandas.DataFrame`: index ``time_s`` (s), one column per component named
         ``"<sensor>.<quantity>[<component>]"`` (a scalar channel: its bare name), units, frames, kinds, rate,
         intervals and metadata in ``attrs["inertia"]``; :meth:`from_pandas` reads it back exactly. Needs pandas
         (``inertia[pandas]``); see :func:`inertia.core.pandas.stream_to_pandas`."""
-        from inertia.core.pandas import stream_to_pandas
+        from inertia.core._pandas import stream_to_pandas
 
         return stream_to_pandas(self)
 
@@ -676,15 +537,16 @@ class SensorStream:
         (``{channel: unit}``); ``rate`` in Hz, ``None`` for irregular, ``"auto"`` for the stored one. Raises
         :class:`ValidationError` naming the column that cannot be mapped; see
         :func:`inertia.core.pandas.stream_from_pandas`."""
-        from inertia.core.pandas import stream_from_pandas
+        from inertia.core._pandas import parts_from_pandas
 
-        return stream_from_pandas(df, rate=rate, units=units, frames=frames, kinds=kinds, metadata=metadata)
+        return cls.from_parts(parts_from_pandas(df, rate=rate, units=units, frames=frames, kinds=kinds,
+                                                metadata=metadata))
 
     def to_xarray(self) -> Any:
         """This stream as an :class:`xarray.Dataset`: coordinate ``time_s`` (s), one variable per channel with a
         component dim (``component`` for x, y, z), ``units``/``frame``/``kind`` in each variable's attrs. Needs
         xarray (``inertia[pandas]``); see :mod:`inertia.core.xarray`."""
-        from inertia.core.xarray import stream_to_xarray
+        from inertia.core._xarray import stream_to_xarray
 
         return stream_to_xarray(self)
 
@@ -730,10 +592,15 @@ class SensorStream:
         if path.suffix == ".parquet":
             from inertia.core import parquet
 
-            return parquet.read(path)
-        from inertia.core import npz
+            parts = parquet.read(path)
+        else:
+            from inertia.core import npz
 
-        return npz.read(path)
+            parts = npz.read(path)
+        try:
+            return cls.from_parts(parts)
+        except ValidationError as exc:  # the readers check what the constructor does: a safety net, never hit
+            raise FileFormatError(path, str(exc), field="header") from None
 
 
 def _interp(t: NDArray[np.float64], y: NDArray[Any], new_t: NDArray[np.float64], method: str, *,

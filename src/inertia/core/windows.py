@@ -57,7 +57,7 @@ class Windows(ResultMixin):
         """One row per window (``start_s``, ``stop_s``, ``start_index``, ``label``, ``label_fraction``, ``valid``,
         then ``subject`` and ``features`` columns when given: ``{name: (n_windows,) or (n_windows, k) array}``) as a
         :class:`pandas.DataFrame`; see :func:`inertia.core.pandas.windows_to_pandas`."""
-        from inertia.core.pandas import windows_to_pandas
+        from inertia.core._pandas import windows_to_pandas
 
         return windows_to_pandas(self, subject=subject, features=features)
 
