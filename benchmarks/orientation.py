@@ -15,7 +15,10 @@ trial, online (``vqf.VQF(Ts).updateBatch``) and offline (``vqf.offlineVQF``), be
 (default) parameters, timed alternately in the same run. ``ratio``: against the direct call on arrays made
 C-contiguous beforehand (what vqf requires; it refuses others), so every copy the wrapper makes counts against it;
 ``ratio_vs_direct_with_copy``: against the direct call that first makes the stream's arrays (column-major, as the
-BROAD reader gives them) C-contiguous itself, as it must. ``--overhead-only`` measures just that.
+BROAD reader gives them) C-contiguous itself, as it must. ``cpu``: the same best-of-``repeats`` in process CPU
+time (``time.process_time``, every thread of the process), measured on the same calls: on a machine shared with
+other jobs the wall times also count the time the process waited for a core, the CPU times much less so.
+``--overhead-only`` measures just that.
 """
 
 from __future__ import annotations
@@ -91,17 +94,21 @@ def wrapper_overhead(broad: Path, repeats: int = 5) -> dict[str, dict[str, float
                     lambda: estimate_orientation(s, "vqf", sensor="imu", offline=True)),
     }
     out: dict[str, dict[str, float]] = {}
+    keys = ("direct_s", "direct_with_copy_s", "inertia_s")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaWarning)
         for mode, (direct, direct_copy, ours) in calls.items():
-            best = {"direct_s": np.inf, "direct_with_copy_s": np.inf, "inertia_s": np.inf}
+            best = dict.fromkeys(keys, np.inf)
+            cpu = dict.fromkeys(keys, np.inf)
             for _ in range(repeats):
-                for key, fn in (("direct_s", direct), ("direct_with_copy_s", direct_copy), ("inertia_s", ours)):
-                    t0 = time.perf_counter()
+                for key, fn in zip(keys, (direct, direct_copy, ours), strict=True):
+                    c0, t0 = time.process_time(), time.perf_counter()
                     fn()
                     best[key] = min(best[key], time.perf_counter() - t0)
+                    cpu[key] = min(cpu[key], time.process_time() - c0)
             out[mode] = {**best, "ratio": best["inertia_s"] / best["direct_s"],
-                         "ratio_vs_direct_with_copy": best["inertia_s"] / best["direct_with_copy_s"]}
+                         "ratio_vs_direct_with_copy": best["inertia_s"] / best["direct_with_copy_s"],
+                         "cpu": {**cpu, "ratio": cpu["inertia_s"] / cpu["direct_s"]}}
     return {"trial": path.stem, "samples": int(s.n), "repeats": repeats, **out}  # type: ignore[dict-item]
 
 

@@ -36,8 +36,12 @@ _UNIT_CACHE: dict[str, str] = {}
 
 
 def readonly(a: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
-    """A read-only copy of ``a`` as ``dtype``."""
-    arr = np.array(a, dtype=dtype, copy=True)
+    """A read-only, C-contiguous copy of ``a`` as ``dtype``.
+
+    C order (each sample's components side by side) whatever the source's layout (MATLAB files load
+    column-major): what vqf and the per-sample filters need, so that nothing copies the data again per call.
+    """
+    arr = np.array(a, dtype=dtype, copy=True, order="C")
     arr.setflags(write=False)
     return arr
 

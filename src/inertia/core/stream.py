@@ -85,6 +85,11 @@ class SensorStream:
                 )
         if rate is not None:
             check_regular(t, rate)
+        self._set(t, rate, channels, intervals, metadata)
+
+    def _set(self, t: NDArray[np.float64], rate: float | None, channels: Mapping[str, Channel],
+             intervals: Iterable[Interval], metadata: Mapping[str, Any] | None) -> None:
+        """Everything but the time axis checked and stored (``t`` and ``rate`` as validated by ``__init__``)."""
         chans: dict[str, Channel] = {}
         for name, ch in channels.items():
             if not isinstance(ch, Channel):
@@ -143,6 +148,14 @@ class SensorStream:
 
     def replace(self, **changes: Any) -> SensorStream:
         """A copy with some of ``time``, ``channels``, ``rate``, ``intervals``, ``metadata`` replaced."""
+        if "time" not in changes and "rate" not in changes:
+            # the time axis stays: this stream's constructor validated it (read-only), so only the rest is checked
+            unknown = set(changes) - {"channels", "intervals", "metadata"}
+            if not unknown:
+                new = SensorStream.__new__(SensorStream)
+                new._set(self._time, self._rate, changes.get("channels", self._channels),
+                         changes.get("intervals", self._intervals), changes.get("metadata", self._metadata))
+                return new
         kw: dict[str, Any] = {"time": self._time, "channels": self._channels, "rate": self._rate,
                               "intervals": self._intervals, "metadata": self._metadata}
         kw.update(changes)

@@ -311,13 +311,19 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
     still = np.zeros(n, dtype=bool)
     if nb == 0:
         return still
-    blocks = acc[: nb * w].reshape(nb, w, acc.shape[1])
+    used = acc[: nb * w]
+    weights = np.full(w, 1.0 / w)
     with np.errstate(invalid="ignore", over="ignore"):
-        mean = np.mean(blocks, axis=1, keepdims=True)
-        std = np.sqrt(np.mean((blocks - mean) ** 2, axis=1))  # np.std's steps, reusing the mean
+        # each block's mean and mean square as matrix-vector products, std = sqrt(E[a^2] - E[a]^2) (clipped at 0):
+        # numpy's reductions over the middle axis of row-major blocks (channels are C-contiguous) and its
+        # broadcasting over their 3 components are several times slower. Against the 0.15 m/s^2 threshold, the
+        # one-pass formula's cancellation (~1e-12 m/s^2 at g) does not matter
+        mean = np.matmul(used.reshape(nb, w, acc.shape[1]).transpose(0, 2, 1), weights)
+        mean_sq = np.matmul((used * used).reshape(nb, w, acc.shape[1]).transpose(0, 2, 1), weights)
+        std = np.sqrt(np.maximum(mean_sq - mean * mean, 0.0))
         # a block with a NaN or inf entry has a NaN or inf std or mean: neither quiet nor near g
         quiet = np.all(std < acc_std, axis=1)
-        near_g = np.abs(row_norms(mean[:, 0]) - STANDARD_GRAVITY) < 2.0
+        near_g = np.abs(row_norms(mean) - STANDARD_GRAVITY) < 2.0
     still[: nb * w] = np.repeat(quiet & near_g, w)
     return still
 

@@ -108,7 +108,12 @@ class _Input:
 def _norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Row norms of ``x`` (n, 3): the plain sum of squares where it is safe, :func:`row_norms` (no overflow or
     underflow) for the few rows where it is not (NaN/inf, huge or tiny values)."""
-    sq = np.einsum("ij,ij->i", x, x)
+    # column by column, in einsum's order for a column-major array: fast for either layout (einsum over the short
+    # rows of a C-contiguous channel is four times slower), and the same sums whatever the layout
+    with np.errstate(over="ignore"):  # a huge row overflows to inf here: row_norms below gives its norm
+        sq = x[:, 0] * x[:, 0]
+        sq += x[:, 1] * x[:, 1]
+        sq += x[:, 2] * x[:, 2]
     out = np.sqrt(sq)
     if sq.size and not (sq.min() > 1e-290 and sq.max() < 1e290):  # NaN fails both
         odd = ~((sq > 1e-290) & (sq < 1e290))
@@ -431,4 +436,5 @@ def estimate_orientation(
                             "dimensions": "9D" if nine_d else "6D", **gaps.ranges(),
                             "convention": "[w, x, y, z] sensor-to-earth, Hamilton",
                             "outputs": {name: OUTPUT_CHANNELS[name.split(".", 1)[1]][3] for name in channels}}
-    return SensorStream(stream.time, channels, rate=stream.rate, intervals=stream.intervals, metadata=meta)
+    # replace() keeps the input's time axis (validated when the stream was built) without checking it again
+    return stream.replace(channels=channels, metadata=meta)
