@@ -22,6 +22,7 @@ HELP_WORDS: dict[str, list[str]] = {
     "body show": ["metres", "Z up", "cm"],
     "body animate": ["metres", "Z up", "frames per second", "10 ms", "seconds"],
     "body export": ["centimetres", "Y up", "degrees", "1 / rate s"],
+    "posture fingerprint": ["dBm", "EPSG:3857 metres", "ground metres"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

@@ -26,8 +26,9 @@ def fingerprint(
     quick: Annotated[bool, typer.Option("--quick", help="A small grid (smoke test; not the reported one).")] = False,
 ) -> None:
     """Train on UJIIndoorLoc's training file, test on its validation file; every choice by cross-validation on the
-    training file (folds grouped by user and phone). Errors in EPSG:3857 metres (_m) and ground metres
-    (_ground_m); building and floor hit rates."""
+    training file (folds grouped by user and phone). Reads RSSI in dBm (100 in the files = not heard). Errors in
+    EPSG:3857 metres (_m) and ground metres (_ground_m, divided by the projection's local scale); building and
+    floor hit rates as fractions."""
     from inertia.cli.console import check_output, counted, say
     from inertia.core.atomic import write_text
     from inertia.core.errors import ValidationError
