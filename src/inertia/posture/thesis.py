@@ -1,0 +1,193 @@
+"""The thesis's protocol (ch. 2.5) and the honest cross-user protocol on simulated sessions.
+
+- :func:`thesis_protocol`: parameters chosen on the evaluated sessions themselves, as the thesis does (averaged over
+  the five users): per movement (Table 2.2, a lower bound) and globally over all eight movements (Table 2.3);
+  static PE of the global choice; precision vs accuracy (fig. 2.6) of the global choice.
+- :func:`cross_user_protocol`: leave one user out: the configuration is chosen on the other users' sessions
+  and the held-out user is scored with it; each family's headline is its best variant chosen on the training
+  users.
+
+PE values are returned in cm (``_cm``), as the thesis's tables.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inertia.core.stream import SensorStream
+from inertia.posture.evaluate import Config, SessionArrays, arrays_from_sessions, evaluate_config, search
+
+__all__ = ["ACCURACY_GRID_M", "cross_user_protocol", "precision_curve", "session_arrays", "thesis_protocol"]
+
+ACCURACY_GRID_M = np.round(np.arange(0.0, 0.41, 0.01), 2)
+"""Accuracies (m) at which fig. 2.6's precision is evaluated."""
+
+FAMILIES = ("deterministic", "probabilistic")
+Pairs = list[tuple[SensorStream, SensorStream]]
+Progress = Callable[[str], None]
+
+
+def session_arrays(pairs: Pairs) -> tuple[list[SessionArrays], list[SessionArrays]]:
+    """Target 1 and target 2 arrays of every (training, online) pair."""
+    return [arrays_from_sessions(t, o, 1) for t, o in pairs], [arrays_from_sessions(t, o, 2) for t, o in pairs]
+
+
+def precision_curve(errors_m: NDArray[np.float64], grid_m: NDArray[np.float64] = ACCURACY_GRID_M
+                    ) -> NDArray[np.float64]:
+    """Precision (fraction of errors <= accuracy) at each accuracy of ``grid_m`` (fig. 2.6)."""
+    e = np.sort(np.asarray(errors_m, dtype=np.float64))
+    return np.searchsorted(e, grid_m, side="right") / max(len(e), 1)
+
+
+def _groups(s: SessionArrays, kind: str) -> list[int]:
+    return [i for i, k in enumerate(s.kinds) if k == kind]
+
+
+def _choose(pe: NDArray[np.float64], users: list[int], groups: list[int]) -> int:
+    return int(np.argmin(pe[:, users][:, :, groups].mean(axis=(1, 2))))
+
+
+def _elbows(S1: list[SessionArrays], cfg: Config, mode: str) -> list[NDArray[np.float64]]:
+    return [evaluate_config(s, cfg, mode)[1] for s in S1]
+
+
+class _Family:
+    """Both targets' search tables of one family and mode, with the elbow dependence of target 2."""
+
+    def __init__(self, S1: list[SessionArrays], S2: list[SessionArrays], family: str, mode: str) -> None:
+        self.S1, self.S2, self.family, self.mode = S1, S2, family, mode
+        self.cfg1, self.pe1, _ = search(S1, family, mode)
+        self._cache: dict[Any, tuple[list[Config], NDArray[np.float64]]] = {}
+
+    def target2(self, elbows: list[NDArray[np.float64]] | None, key: Any) -> tuple[list[Config], NDArray[np.float64]]:
+        if self.mode == "radio_only":
+            key = "radio"
+        if key not in self._cache:
+            cfg, pe, _ = search(self.S2, self.family, self.mode, None if self.mode == "radio_only" else elbows)
+            self._cache[key] = (cfg, pe)
+        return self._cache[key]
+
+    def choose_global(self, users: list[int]) -> tuple[int, int, list[Config], NDArray[np.float64]]:
+        dyn = _groups(self.S1[0], "dynamic")
+        c1 = _choose(self.pe1, users, dyn)
+        cfg2, pe2 = self.target2(_elbows(self.S1, self.cfg1[c1], self.mode), ("global", c1))
+        return c1, _choose(pe2, users, dyn), cfg2, pe2
+
+
+def _pe_cm(pe: NDArray[np.float64], c: int, users: list[int], groups: list[int]) -> float:
+    return float(pe[c, users][:, groups].mean() * 100)
+
+
+def thesis_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str, Any]:
+    """Tables 2.2 / 2.3, static PE and fig. 2.6 with parameters chosen on the evaluated sessions (the thesis's)."""
+    S1, S2 = session_arrays(pairs)
+    users = list(range(len(pairs)))
+    dyn, sta = _groups(S1[0], "dynamic"), _groups(S1[0], "static")
+    labels = S1[0].labels
+    out: dict[str, Any] = {"users": [s.user for s in S1], "movements": [labels[g] for g in dyn]}
+    for mode in ("radio_only", "hybrid"):
+        res: dict[str, Any] = {}
+        for fam in FAMILIES:
+            if progress:
+                progress(f"{mode} {fam}")
+            f = _Family(S1, S2, fam, mode)
+            c1, c2, cfg2, pe2 = f.choose_global(users)
+            t1, t2 = _pe_cm(f.pe1, c1, users, dyn), _pe_cm(pe2, c2, users, dyn)
+            err = np.concatenate([np.concatenate([evaluate_config(s, f.cfg1[c1], mode)[2][np.isin(s.group, dyn)]
+                                                  for s in S1]),
+                                  np.concatenate([evaluate_config(s2, cfg2[c2], mode, e)[2][np.isin(s2.group, dyn)]
+                                                  for s2, e in zip(S2, _elbows(S1, f.cfg1[c1], mode),
+                                                                   strict=True)])])
+            # Table 2.2: each movement optimised on its own; target 2 on the elbows of target 1's choice there
+            c1_g = {g: _choose(f.pe1, users, [g]) for g in dyn}
+            comp = []
+            for si, s in enumerate(S1):
+                e = np.zeros((len(s.rss), 3))
+                for g in dyn:
+                    rows = s.group == g
+                    e[rows] = evaluate_config(s, f.cfg1[c1_g[g]], mode)[1][rows]
+                comp.append(e)
+                del si
+            cfg2g, pe2g = f.target2(comp, ("per_movement",))
+            per_mov = []
+            for g in dyn:
+                c2g = _choose(pe2g, users, [g])
+                per_mov.append({"movement": labels[g],
+                                "target1": {"pe_cm": _pe_cm(f.pe1, c1_g[g], users, [g]), **f.cfg1[c1_g[g]].to_dict()},
+                                "target2": {"pe_cm": _pe_cm(pe2g, c2g, users, [g]), **cfg2g[c2g].to_dict()}})
+            res[fam] = {
+                "table_2_3": {"target1": {"pe_cm": t1, **f.cfg1[c1].to_dict()},
+                              "target2": {"pe_cm": t2, **cfg2[c2].to_dict()}, "average_pe_cm": (t1 + t2) / 2},
+                "table_2_2": {"rows": per_mov, "average_pe_cm": float(np.mean(
+                    [(r["target1"]["pe_cm"] + r["target2"]["pe_cm"]) / 2 for r in per_mov]))},
+                "static_pe_cm": (_pe_cm(f.pe1, c1, users, sta) + _pe_cm(pe2, c2, users, sta)) / 2,
+                "precision": precision_curve(err).tolist(),
+            }
+        out[mode] = res
+    acc = []
+    for s1, s2 in zip(S1, S2, strict=True):
+        _, elbow, e1 = evaluate_config(s1, Config("deterministic", (1,), 1), "accelerometer_only")
+        e2 = evaluate_config(s2, Config("deterministic", (1,), 1), "accelerometer_only", elbow)[2]
+        acc.append([(e1[s1.group == g].mean() + e2[s2.group == g].mean()) / 2 * 100 for g in dyn])
+    out["accelerometer_only"] = {"average_pe_cm": float(np.mean(acc)),
+                                 "per_movement_pe_cm": np.mean(acc, axis=0).tolist()}
+    out["accuracy_grid_m"] = ACCURACY_GRID_M.tolist()
+    return out
+
+
+def cross_user_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str, Any]:
+    """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm)."""
+    S1, S2 = session_arrays(pairs)
+    n = len(pairs)
+    dyn, sta = _groups(S1[0], "dynamic"), _groups(S1[0], "static")
+    labels = S1[0].labels
+    out: dict[str, Any] = {}
+    for mode in ("radio_only", "hybrid"):
+        fam_res: dict[str, Any] = {}
+        for fam in FAMILIES:
+            if progress:
+                progress(f"cross-user {mode} {fam}")
+            f = _Family(S1, S2, fam, mode)
+            folds = []
+            for u in range(n):
+                train = [v for v in range(n) if v != u]
+                c1, c2, cfg2, pe2 = f.choose_global(train)
+                folds.append({
+                    "test_user": S1[u].user, "target1": {**f.cfg1[c1].to_dict()}, "target2": {**cfg2[c2].to_dict()},
+                    "train_pe_cm": (_pe_cm(f.pe1, c1, train, dyn) + _pe_cm(pe2, c2, train, dyn)) / 2,
+                    "pe_cm_target1": _pe_cm(f.pe1, c1, [u], dyn), "pe_cm_target2": _pe_cm(pe2, c2, [u], dyn),
+                    "per_movement_cm": [(_pe_cm(f.pe1, c1, [u], [g]) + _pe_cm(pe2, c2, [u], [g])) / 2 for g in dyn],
+                    "static_pe_cm": (_pe_cm(f.pe1, c1, [u], sta) + _pe_cm(pe2, c2, [u], sta)) / 2})
+            t1 = float(np.mean([x["pe_cm_target1"] for x in folds]))
+            t2 = float(np.mean([x["pe_cm_target2"] for x in folds]))
+            fam_res[fam] = {"average_pe_cm": (t1 + t2) / 2, "target1_pe_cm": t1, "target2_pe_cm": t2,
+                            "train_pe_cm": float(np.mean([x["train_pe_cm"] for x in folds])),
+                            "static_pe_cm": float(np.mean([x["static_pe_cm"] for x in folds])),
+                            "per_movement_cm": dict(zip([labels[g] for g in dyn],
+                                                        np.mean([x["per_movement_cm"] for x in folds], 0).tolist(),
+                                                        strict=True)),
+                            "folds": folds}
+        # the family's headline: its variant with the lower mean PE on the training users (never the test user)
+        best = min(FAMILIES, key=lambda fm: fam_res[fm]["train_pe_cm"])
+        out[mode] = {"average_pe_cm": fam_res[best]["average_pe_cm"], "chosen_variant": best, **fam_res}
+    acc = []
+    for s1, s2 in zip(S1, S2, strict=True):
+        _, elbow, e1 = evaluate_config(s1, Config("deterministic", (1,), 1), "accelerometer_only")
+        e2 = evaluate_config(s2, Config("deterministic", (1,), 1), "accelerometer_only", elbow)[2]
+        acc.append({"dyn": [(e1[s1.group == g].mean() + e2[s2.group == g].mean()) / 2 * 100 for g in dyn],
+                    "sta": [(e1[s1.group == g].mean() + e2[s2.group == g].mean()) / 2 * 100 for g in sta],
+                    "t1": float(np.mean([e1[s1.group == g].mean() for g in dyn]) * 100),
+                    "t2": float(np.mean([e2[s2.group == g].mean() for g in dyn]) * 100)})
+    out["accelerometer_only"] = {
+        "average_pe_cm": float(np.mean([a["dyn"] for a in acc])),
+        "target1_pe_cm": float(np.mean([a["t1"] for a in acc])),
+        "target2_pe_cm": float(np.mean([a["t2"] for a in acc])),
+        "static_pe_cm": float(np.mean([a["sta"] for a in acc])),
+        "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean([a["dyn"] for a in acc], 0).tolist(),
+                                    strict=True)),
+        "note": "no parameters: pitch with a constant heading (the trained postures' mean horizontal direction)"}
+    return out
