@@ -23,6 +23,10 @@ HELP_WORDS: dict[str, list[str]] = {
     "body animate": ["metres", "Z up", "frames per second", "10 ms", "seconds"],
     "body export": ["centimetres", "Y up", "degrees", "1 / rate s"],
     "posture fingerprint": ["dBm", "EPSG:3857 metres", "ground metres"],
+    "posture simulate": ["dBm", "m/s^2", "rad/s", "metres", "Z up", "time in s"],
+    "posture train": ["dBm", "metres"],
+    "posture run": ["metres", "dBm", "m/s^2", "Z up", "time in s"],
+    "posture evaluate": ["cm", "metres"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

@@ -47,7 +47,8 @@ GROUPS: list[tuple[str, str, str]] = [
     ("datasets", "datasets", "The data home ($INERTIA_DATA): list, fetch and verify the known datasets."),
     ("orientation", "orientation", "Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark."),
     ("body", "body", "Body model: stick figures, BVH export, virtual sensors from motion capture."),
-    ("posture", "posture", "Arm posture recognition (thesis ch. 2): RSS fingerprinting (kNN, p-kNN) on UJIIndoorLoc."),
+    ("posture", "posture",
+     "Arm posture recognition (thesis ch. 2): simulate, train, run, evaluate; UJIIndoorLoc fingerprints."),
 ]
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core.errors import ValidationError
+from inertia.core.results import ResultMixin
 from inertia.core.stream import SensorStream
 from inertia.posture._chain import direction
 from inertia.posture.features import pitch_from_acc
@@ -58,7 +59,7 @@ def subset_masks(n_anchors: int) -> NDArray[np.float64]:
 
 
 @dataclass
-class SessionArrays:
+class SessionArrays(ResultMixin):
     """One user's arrays for one target: online vectors, pitch, truth, phases; the radio map and its PMFs."""
 
     user: str
@@ -76,6 +77,9 @@ class SessionArrays:
     segment_lengths: NDArray[np.float64]
     sensor_distances: NDArray[np.float64]
     acc_heading: float
+    acc: NDArray[np.float64] | None = None   # (n, 3) m/s^2, sensor frame
+    gyr: NDArray[np.float64] | None = None   # (n, 3) rad/s
+    time: NDArray[np.float64] | None = None  # (n,) s
 
 
 def arrays_from_sessions(training: SensorStream, online: SensorStream, target: int) -> SessionArrays:
@@ -127,11 +131,12 @@ def arrays_from_sessions(training: SensorStream, online: SensorStream, target: i
                          labels=labels, kinds=kinds, fingerprints=fingerprints, positions=positions,
                          log_pmf=np.log(pmf), bin_lo=lo, segment_lengths=np.array(meta["segment_lengths_m"]),
                          sensor_distances=np.array(meta["sensor_distances_m"]),
-                         acc_heading=float(np.arctan2(mean_dir[1], mean_dir[0])))
+                         acc_heading=float(np.arctan2(mean_dir[1], mean_dir[0])), acc=online[f"{tg}.acc"],
+                         gyr=online[f"{tg}.gyr"], time=online.time)
 
 
 @dataclass(frozen=True)
-class Config:
+class Config(ResultMixin):
     """One parameter choice: ``family`` deterministic/probabilistic, anchor subset (1-based), distance, k, p_s."""
 
     family: str
@@ -140,7 +145,8 @@ class Config:
     distance: str = "euclidean"
     p_s: float = 1.0
 
-    def to_dict(self) -> dict[str, Any]:
+    def as_row(self) -> dict[str, Any]:
+        """The thesis's table columns: N, anchors subset, k (and distance, p_s for the deterministic)."""
         out: dict[str, Any] = {"N": len(self.anchors), "anchors": list(self.anchors), "k": self.k}
         if self.family == "deterministic":
             out.update(distance=self.distance, p_s=self.p_s if self.k > 1 else None)
@@ -218,7 +224,7 @@ def evaluated(s: SessionArrays) -> SessionArrays:
 
 
 def _proximal(s: SessionArrays, elbow: NDArray[np.float64] | None) -> NDArray[np.float64]:
-    return np.zeros((len(s.rss), 3)) if s.target == 1 else elbow
+    return np.zeros((len(s.rss), 3)) if s.target == 1 or elbow is None else elbow
 
 
 def search(sessions: list[SessionArrays], family: str, mode: str, elbows: list[NDArray[np.float64]] | None = None

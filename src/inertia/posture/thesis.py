@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inertia.core.stream import SensorStream
+from inertia.posture._fusion import FusionParams, run_fusion
 from inertia.posture.evaluate import Config, SessionArrays, arrays_from_sessions, evaluate_config, search
 
 __all__ = ["ACCURACY_GRID_M", "cross_user_protocol", "precision_curve", "session_arrays", "thesis_protocol"]
@@ -117,11 +118,11 @@ def thesis_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str,
             for g in dyn:
                 c2g = _choose(pe2g, users, [g])
                 per_mov.append({"movement": labels[g],
-                                "target1": {"pe_cm": _pe_cm(f.pe1, c1_g[g], users, [g]), **f.cfg1[c1_g[g]].to_dict()},
-                                "target2": {"pe_cm": _pe_cm(pe2g, c2g, users, [g]), **cfg2g[c2g].to_dict()}})
+                                "target1": {"pe_cm": _pe_cm(f.pe1, c1_g[g], users, [g]), **f.cfg1[c1_g[g]].as_row()},
+                                "target2": {"pe_cm": _pe_cm(pe2g, c2g, users, [g]), **cfg2g[c2g].as_row()}})
             res[fam] = {
-                "table_2_3": {"target1": {"pe_cm": t1, **f.cfg1[c1].to_dict()},
-                              "target2": {"pe_cm": t2, **cfg2[c2].to_dict()}, "average_pe_cm": (t1 + t2) / 2},
+                "table_2_3": {"target1": {"pe_cm": t1, **f.cfg1[c1].as_row()},
+                              "target2": {"pe_cm": t2, **cfg2[c2].as_row()}, "average_pe_cm": (t1 + t2) / 2},
                 "table_2_2": {"rows": per_mov, "average_pe_cm": float(np.mean(
                     [(r["target1"]["pe_cm"] + r["target2"]["pe_cm"]) / 2 for r in per_mov]))},
                 "static_pe_cm": (_pe_cm(f.pe1, c1, users, sta) + _pe_cm(pe2, c2, users, sta)) / 2,
@@ -139,13 +140,33 @@ def thesis_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str,
     return out
 
 
-def cross_user_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str, Any]:
-    """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm)."""
+def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Config,
+                  params: FusionParams | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per-packet errors (m) of the fusion filter for both targets, its radio inputs from ``cfg1``/``cfg2``."""
+    r1 = evaluate_config(s1, cfg1, "radio_only")[0]
+    r2 = evaluate_config(s2, cfg2, "radio_only")[0]
+    sens, _, _ = run_fusion(s1.time, np.stack([s1.acc, s2.acc], 1), np.stack([s1.gyr, s2.gyr], 1),
+                            np.stack([r1, r2], 1), s1.segment_lengths, s1.sensor_distances, params)
+    return np.linalg.norm(sens[:, 0] - s1.truth, axis=1), np.linalg.norm(sens[:, 1] - s2.truth, axis=1)
+
+
+def _mean_groups(e: NDArray[np.float64], s: SessionArrays, groups: list[int]) -> list[float]:
+    return [float(e[s.group == g].mean() * 100) for g in groups]
+
+
+def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
+                        fusion: FusionParams | None = None) -> dict[str, Any]:
+    """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm).
+
+    The fusion filter takes its radio positions from the deterministic hybrid configuration chosen on the training
+    users of each fold; its own noise parameters are ``fusion`` (defaults: fixed a priori, not tuned).
+    """
     S1, S2 = session_arrays(pairs)
     n = len(pairs)
     dyn, sta = _groups(S1[0], "dynamic"), _groups(S1[0], "static")
     labels = S1[0].labels
     out: dict[str, Any] = {}
+    fusion_folds: list[dict[str, Any]] = []
     for mode in ("radio_only", "hybrid"):
         fam_res: dict[str, Any] = {}
         for fam in FAMILIES:
@@ -156,8 +177,13 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[
             for u in range(n):
                 train = [v for v in range(n) if v != u]
                 c1, c2, cfg2, pe2 = f.choose_global(train)
+                if mode == "hybrid" and fam == "deterministic":
+                    e1, e2 = fusion_errors(S1[u], S2[u], f.cfg1[c1], cfg2[c2], fusion)
+                    fusion_folds.append({"test_user": S1[u].user, "t1": _mean_groups(e1, S1[u], dyn),
+                                         "t2": _mean_groups(e2, S2[u], dyn), "s1": _mean_groups(e1, S1[u], sta),
+                                         "s2": _mean_groups(e2, S2[u], sta)})
                 folds.append({
-                    "test_user": S1[u].user, "target1": {**f.cfg1[c1].to_dict()}, "target2": {**cfg2[c2].to_dict()},
+                    "test_user": S1[u].user, "target1": {**f.cfg1[c1].as_row()}, "target2": {**cfg2[c2].as_row()},
                     "train_pe_cm": (_pe_cm(f.pe1, c1, train, dyn) + _pe_cm(pe2, c2, train, dyn)) / 2,
                     "pe_cm_target1": _pe_cm(f.pe1, c1, [u], dyn), "pe_cm_target2": _pe_cm(pe2, c2, [u], dyn),
                     "per_movement_cm": [(_pe_cm(f.pe1, c1, [u], [g]) + _pe_cm(pe2, c2, [u], [g])) / 2 for g in dyn],
@@ -190,4 +216,41 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[
         "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean([a["dyn"] for a in acc], 0).tolist(),
                                     strict=True)),
         "note": "no parameters: pitch with a constant heading (the trained postures' mean horizontal direction)"}
+    t1 = float(np.mean([x["t1"] for x in fusion_folds]))
+    t2 = float(np.mean([x["t2"] for x in fusion_folds]))
+    out["fusion"] = {"average_pe_cm": (t1 + t2) / 2, "target1_pe_cm": t1, "target2_pe_cm": t2,
+                     "static_pe_cm": float(np.mean([x["s1"] + x["s2"] for x in fusion_folds])),
+                     "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean(
+                         [(np.array(x["t1"]) + np.array(x["t2"])) / 2 for x in fusion_folds], 0).tolist(),
+                         strict=True)),
+                     "params": (fusion or FusionParams()).to_dict(),
+                     "radio_input": "deterministic hybrid configuration chosen on the training users"}
     return out
+
+
+def evaluation_report(pairs: Pairs, thesis: bool = True, progress: Progress | None = None) -> dict[str, Any]:
+    """``inertia posture evaluate``'s JSON: the cross-user protocol per family with its breakdown, and (``thesis``)
+    the thesis's own protocol under ``"thesis"``."""
+    cu = cross_user_protocol(pairs, progress)
+    fams = ("radio_only", "accelerometer_only", "hybrid", "fusion")
+
+    def best(k: str) -> dict[str, Any]:
+        return cu[k][cu[k]["chosen_variant"]] if "chosen_variant" in cu[k] else cu[k]
+
+    rep: dict[str, Any] = {k: cu[k] for k in fams}
+    rep["per_movement"] = {k: best(k)["per_movement_cm"] for k in fams}
+    rep["per_target"] = {k: {"target1_pe_cm": best(k)["target1_pe_cm"], "target2_pe_cm": best(k)["target2_pe_cm"]}
+                         for k in fams}
+    rep["static"] = {k: best(k)["static_pe_cm"] for k in fams}
+    rep["dynamic"] = {k: best(k)["average_pe_cm"] for k in fams}
+    rep["params"] = {"protocol": "leave one user out; configuration chosen on the other users' dynamic movements",
+                     "users": [t.metadata["user"]["name"] for t, _ in pairs],
+                     "simulator_version": pairs[0][1].metadata.get("simulator_version"),
+                     "seed": pairs[0][1].metadata.get("seed"),
+                     "hybrid_folds": {fm: [{"test_user": f["test_user"], "target1": f["target1"],
+                                            "target2": f["target2"]} for f in cu["hybrid"][fm]["folds"]]
+                                      for fm in FAMILIES},
+                     "fusion": cu["fusion"]["params"]}
+    if thesis:
+        rep["thesis"] = thesis_protocol(pairs, progress)
+    return rep

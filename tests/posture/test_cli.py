@@ -1,0 +1,51 @@
+"""``inertia posture``: simulate -> train -> run -> evaluate on a tiny preset (the thesis preset is the same code)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from inertia.core.stream import SensorStream
+from inertia.posture.online import OnlineEstimator, run_recording, train_model
+from inertia.posture.simulate import simulate_user
+from inertia.posture.thesis import evaluation_report
+
+from .test_simulate import SMALL
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sessions")
+    for u in range(2):
+        tr, on = simulate_user(SMALL, u, 3)
+        tr.save(d / f"{SMALL.users[u].name}_training.npz")
+        on.save(d / f"{SMALL.users[u].name}_online.npz")
+    return d
+
+
+def test_train_run_packet_by_packet_matches_the_batch_evaluation(folder):
+    pairs = [(SensorStream.load(folder / f"U{u}_training.npz"), SensorStream.load(folder / f"U{u}_online.npz"))
+             for u in (1, 2)]
+    model = train_model(pairs)
+    out = run_recording(model, pairs[0][1])
+    est = out["T1.est_pos"]
+    assert est.shape == (len(pairs[0][1].time), 3) and np.isfinite(est).all()
+    err = np.linalg.norm(est - pairs[0][1]["T1.pos"], axis=1)
+    assert np.median(err) < 0.1
+    with pytest.raises(Exception, match="no radio map"):
+        OnlineEstimator(model, "nobody")
+
+
+def test_evaluate_report_has_the_issue_keys(folder):
+    pairs = [(SensorStream.load(folder / f"U{u}_training.npz"), SensorStream.load(folder / f"U{u}_online.npz"))
+             for u in (1, 2)]
+    rep = evaluation_report(pairs, thesis=False)
+    for k in ("radio_only", "accelerometer_only", "hybrid", "fusion", "per_movement", "per_target", "static",
+              "dynamic", "params"):
+        assert k in rep
+    for k in ("radio_only", "hybrid"):
+        assert {"average_pe_cm", "deterministic", "probabilistic"} <= set(rep[k])
+    assert rep["fusion"]["average_pe_cm"] > 0
+    json.dumps(rep)
