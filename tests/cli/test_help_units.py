@@ -27,6 +27,7 @@ HELP_WORDS: dict[str, list[str]] = {
     "posture train": ["dBm", "metres"],
     "posture run": ["metres", "dBm", "m/s^2", "Z up", "time in s"],
     "posture evaluate": ["cm", "metres"],
+    "posture calibrate": ["dB", "cm"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

@@ -148,13 +148,38 @@ def evaluate(
     """The cross-user protocol (parameters chosen on the other users, scored on each held-out user): average
     position error (eq. 2.11) in cm of radio-only, accelerometer-only, hybrid and fusion, per movement, target,
     static and dynamic; positions in metres internally."""
-    from inertia.cli.console import check_output, say
+    from inertia.cli.console import check_output, err_line, say
     from inertia.core.atomic import write_text
     from inertia.core.results import dumps
     from inertia.posture.thesis import evaluation_report
 
     check_output(json_out, "--json")
-    rep = evaluation_report(_pairs(data, None), thesis=thesis)
+    rep = evaluation_report(_pairs(data, None), thesis=thesis, progress=lambda stage: err_line(f"... {stage}"))
     write_text(json_out, dumps(rep, indent=2))
     say(" ".join(f"{k}: {rep[k]['average_pe_cm']:.1f} cm;" for k in ("radio_only", "accelerometer_only", "hybrid",
                                                                      "fusion")) + f" JSON -> {json_out}")
+
+
+@app.command()
+def calibrate(
+    json_out: Annotated[Path, typer.Option("--json", help="Write the scan JSON here (PE in cm).")],
+    values: Annotated[list[float], typer.Option("--value", help="A candidate value of the parameter "
+                                                                "(repeatable), in dB.")],
+    parameter: Annotated[str, typer.Option("--parameter", help="RadioModel field scanned.")] = "fading_db",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the calibration sessions.")] = 2014,
+) -> None:
+    """Run the thesis's protocol (hybrid, global optimisation) on the preset for each value of one free radio
+    parameter (dB) and compare the average position errors in cm with Table 2.3 (9.1 / 12 cm)."""
+    from inertia.cli.console import check_output, counted, say
+    from inertia.core.atomic import write_text
+    from inertia.core.results import dumps
+    from inertia.posture.calibration import calibration_scan
+
+    check_output(json_out, "--json")
+    with counted("calibration") as bar:
+        res = calibration_scan(values, parameter, seed, progress=bar)
+    write_text(json_out, dumps(res, indent=2))
+    for r in res["rows"]:
+        say(f"{parameter}={r[parameter]:g}: deterministic {r['deterministic']['average_pe_cm']:.2f} cm, "
+            f"probabilistic {r['probabilistic']['average_pe_cm']:.2f} cm, score {r['score']:.3f}")
+    say(f"best {parameter} = {res['best']:g}; JSON -> {json_out}")

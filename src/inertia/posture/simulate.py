@@ -37,8 +37,10 @@ from inertia.sensors.radio import RadioLink, RadioModel, Torso, link_rss
 
 __all__ = ["MOVEMENTS", "POSTURES", "SIMULATOR_VERSION", "ThesisPreset", "User", "simulate_user"]
 
-SIMULATOR_VERSION = "posture-sim/1"
-"""Written into every simulated session; bumped whenever the model or its calibration changes."""
+SIMULATOR_VERSION = "posture-sim/1.1"
+"""Written into every simulated session; bumped whenever the model or its calibration changes. 1.1: FROZEN after
+the calibration of docs/posture.md (fading_db 3.5 dB, chosen on seed 2014 so that the thesis's protocol gives
+Table 2.3's averages; nothing judged afterwards changed it)."""
 
 # (heading, pitch) in degrees of the upper arm and the forearm: Table 2.1 for a 30 / 25 cm arm
 POSTURES: dict[str, tuple[tuple[float, float], tuple[float, float]]] = {

@@ -54,7 +54,7 @@ class RadioModel(ResultMixin):
     shadow_db: float = 15.0
     multipath_db: float = 3.8
     multipath_length_m: float = 0.15
-    fading_db: float = 2.0
+    fading_db: float = 3.5
     fading_tau_s: float = 0.3
     packet_loss: float = 0.02
     sensitivity_dbm: float = -95.0
