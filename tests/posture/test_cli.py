@@ -54,15 +54,15 @@ def test_evaluate_report_has_the_issue_keys(folder):
 def test_the_cli_chain_train_run_evaluate(folder, tmp_path, capsys):
     from tests.cli._helpers import run_main
 
-    code, out, err = run_main(capsys, "posture", "train", "--data", str(folder), "--out", str(tmp_path / "m.json"))
+    code, _, err = run_main(capsys, "posture", "train", "--data", str(folder), "--out", str(tmp_path / "m.json"))
     assert code == 0, err
-    code, out, err = run_main(capsys, "posture", "run", "--model", str(tmp_path / "m.json"), "--input",
+    code, _, err = run_main(capsys, "posture", "run", "--model", str(tmp_path / "m.json"), "--input",
                               str(folder / "U1_online.npz"), "--out", str(tmp_path / "est.npz"))
     assert code == 0, err
     assert SensorStream.load(tmp_path / "est.npz")["T2.est_pos"].shape[1] == 3
-    code, out, err = run_main(capsys, "posture", "evaluate", "--data", str(folder), "--json", str(tmp_path / "e.json"),
+    code, _, err = run_main(capsys, "posture", "evaluate", "--data", str(folder), "--json", str(tmp_path / "e.json"),
                               "--no-thesis")
     assert code == 0, err
     assert "fusion" in json.loads((tmp_path / "e.json").read_text())
-    code, _out, err = run_main(capsys, "posture", "train", "--data", str(tmp_path), "--out", str(tmp_path / "x.json"))
+    code, _, err = run_main(capsys, "posture", "train", "--data", str(tmp_path), "--out", str(tmp_path / "x.json"))
     assert code != 0 and "no <user>_training.npz" in err
