@@ -12,6 +12,7 @@ PE values are returned in cm (``_cm``), as the thesis's tables.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -150,6 +151,16 @@ def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Conf
     return np.linalg.norm(sens[:, 0] - s1.truth, axis=1), np.linalg.norm(sens[:, 1] - s2.truth, axis=1)
 
 
+FUSION_GRID = {"sigma_radio_m": (0.03, 0.06, 0.12), "gyro_noise_rad_s": (0.02, 0.05, 0.15)}
+"""The fusion filter's noise parameters the cross-user protocol chooses among, on the training users of each fold."""
+
+
+def _fusion_candidates(base: FusionParams | None) -> list[FusionParams]:
+    b = base or FusionParams()
+    return [dataclasses.replace(b, sigma_radio_m=r, gyro_noise_rad_s=g) for r in FUSION_GRID["sigma_radio_m"]
+            for g in FUSION_GRID["gyro_noise_rad_s"]]
+
+
 def _mean_groups(e: NDArray[np.float64], s: SessionArrays, groups: list[int]) -> list[float]:
     return [float(e[s.group == g].mean() * 100) for g in groups]
 
@@ -159,8 +170,18 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
     """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm).
 
     The fusion filter takes its radio positions from the deterministic hybrid configuration chosen on the training
-    users of each fold; its own noise parameters are ``fusion`` (defaults: fixed a priori, not tuned).
+    users of each fold; its noise parameters are chosen on the same training users among :data:`FUSION_GRID`
+    (around ``fusion``, default :class:`FusionParams`), never on the held-out user.
     """
+    cands = _fusion_candidates(fusion)
+    cache: dict[tuple[Any, int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+
+    def fusion_run(cfg1: Config, cfg2: Config, u: int, ci: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        key = ((cfg1, cfg2), u, ci)
+        if key not in cache:
+            cache[key] = fusion_errors(S1[u], S2[u], cfg1, cfg2, cands[ci])
+        return cache[key]
+
     S1, S2 = session_arrays(pairs)
     n = len(pairs)
     dyn, sta = _groups(S1[0], "dynamic"), _groups(S1[0], "static")
@@ -178,8 +199,19 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
                 train = [v for v in range(n) if v != u]
                 c1, c2, cfg2, pe2 = f.choose_global(train)
                 if mode == "hybrid" and fam == "deterministic":
-                    e1, e2 = fusion_errors(S1[u], S2[u], f.cfg1[c1], cfg2[c2], fusion)
-                    fusion_folds.append({"test_user": S1[u].user, "t1": _mean_groups(e1, S1[u], dyn),
+                    if progress:
+                        progress(f"fusion fold {u + 1}/{n}")
+
+                    def train_pe(ci: int, c1: int = c1, c2: int = c2, cfg2: list[Config] = cfg2,
+                                 train: list[int] = train, cfg1: list[Config] = f.cfg1) -> float:
+                        errs = [fusion_run(cfg1[c1], cfg2[c2], v, ci) for v in train]
+                        return float(np.mean([np.mean(_mean_groups(e1, S1[v], dyn)) + np.mean(
+                            _mean_groups(e2, S2[v], dyn)) for v, (e1, e2) in zip(train, errs, strict=True)]))
+
+                    best_ci = min(range(len(cands)), key=train_pe)
+                    e1, e2 = fusion_run(f.cfg1[c1], cfg2[c2], u, best_ci)
+                    fusion_folds.append({"test_user": S1[u].user, "params": cands[best_ci].to_dict(),
+                                         "t1": _mean_groups(e1, S1[u], dyn),
                                          "t2": _mean_groups(e2, S2[u], dyn), "s1": _mean_groups(e1, S1[u], sta),
                                          "s2": _mean_groups(e2, S2[u], sta)})
                 folds.append({
@@ -223,7 +255,8 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
                      "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean(
                          [(np.array(x["t1"]) + np.array(x["t2"])) / 2 for x in fusion_folds], 0).tolist(),
                          strict=True)),
-                     "params": (fusion or FusionParams()).to_dict(),
+                     "params": [x["params"] for x in fusion_folds], "grid": {k: list(v) for k, v in
+                                                                             FUSION_GRID.items()},
                      "radio_input": "deterministic hybrid configuration chosen on the training users"}
     return out
 
