@@ -10,7 +10,6 @@ import pytest
 from inertia.core.stream import SensorStream
 from inertia.posture.online import OnlineEstimator, run_recording, train_model
 from inertia.posture.simulate import simulate_user
-from inertia.posture.thesis import evaluation_report
 
 from .test_simulate import SMALL
 
@@ -38,19 +37,6 @@ def test_train_run_packet_by_packet_matches_the_batch_evaluation(folder):
         OnlineEstimator(model, "nobody")
 
 
-def test_evaluate_report_has_the_issue_keys(folder):
-    pairs = [(SensorStream.load(folder / f"U{u}_training.npz"), SensorStream.load(folder / f"U{u}_online.npz"))
-             for u in (1, 2)]
-    rep = evaluation_report(pairs, thesis=False)
-    for k in ("radio_only", "accelerometer_only", "hybrid", "fusion", "per_movement", "per_target", "static",
-              "dynamic", "params"):
-        assert k in rep
-    for k in ("radio_only", "hybrid"):
-        assert {"average_pe_cm", "deterministic", "probabilistic"} <= set(rep[k])
-    assert rep["fusion"]["average_pe_cm"] > 0
-    json.dumps(rep)
-
-
 def test_the_cli_chain_train_run_evaluate(folder, tmp_path, capsys):
     from tests.cli._helpers import run_main
 
@@ -63,6 +49,12 @@ def test_the_cli_chain_train_run_evaluate(folder, tmp_path, capsys):
     code, _, err = run_main(capsys, "posture", "evaluate", "--data", str(folder), "--json", str(tmp_path / "e.json"),
                               "--no-thesis")
     assert code == 0, err
-    assert "fusion" in json.loads((tmp_path / "e.json").read_text())
+    rep = json.loads((tmp_path / "e.json").read_text())
+    for k in ("radio_only", "accelerometer_only", "hybrid", "fusion", "per_movement", "per_target", "static",
+              "dynamic", "params"):
+        assert k in rep
+    for k in ("radio_only", "hybrid"):
+        assert {"average_pe_cm", "deterministic", "probabilistic"} <= set(rep[k])
+    assert rep["fusion"]["average_pe_cm"] > 0 and len(rep["fusion"]["params"]) == 2  # one choice per fold
     code, _, err = run_main(capsys, "posture", "train", "--data", str(tmp_path), "--out", str(tmp_path / "x.json"))
     assert code != 0 and "no <user>_training.npz" in err

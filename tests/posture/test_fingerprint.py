@@ -119,6 +119,7 @@ _UJI = Path(os.environ.get("INERTIA_DATA", "/nonexistent")) / "ujiindoorloc"
 
 
 @pytest.mark.realdata
+@pytest.mark.slow
 @pytest.mark.skipif(not (_UJI / "validationData.csv").is_file(), reason="ujiindoorloc not in INERTIA_DATA")
 def test_on_ujiindoorloc_our_knn_equals_scikit_learn():
     from inertia.io.ujiindoorloc import read_ujiindoorloc
