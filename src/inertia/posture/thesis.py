@@ -151,7 +151,7 @@ def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Conf
     return np.linalg.norm(sens[:, 0] - s1.truth, axis=1), np.linalg.norm(sens[:, 1] - s2.truth, axis=1)
 
 
-FUSION_GRID = {"sigma_radio_m": (0.03, 0.06, 0.12), "gyro_noise_rad_s": (0.02, 0.05, 0.15)}
+FUSION_GRID = {"sigma_radio_m": (0.03, 0.06, 0.12, 0.24), "gyro_noise_rad_s": (0.02, 0.05, 0.15)}
 """The fusion filter's noise parameters the cross-user protocol chooses among, on the training users of each fold."""
 
 
