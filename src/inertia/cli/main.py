@@ -49,6 +49,8 @@ GROUPS: list[tuple[str, str, str]] = [
     ("body", "body", "Body model: stick figures, BVH export, virtual sensors from motion capture."),
     ("legagility", "legagility", "Leg agility (UPDRS, thesis ch. 4): analyse two thigh IMUs, simulate sessions with "
      "ground truth."),
+    ("posture", "posture",
+     "Arm posture recognition (thesis ch. 2): simulate, train, run, evaluate; UJIIndoorLoc fingerprints."),
 ]
 
 
