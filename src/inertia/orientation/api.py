@@ -108,12 +108,13 @@ class _Input:
 def _norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Row norms of ``x`` (n, 3): the plain sum of squares where it is safe, :func:`row_norms` (no overflow or
     underflow) for the few rows where it is not (NaN/inf, huge or tiny values)."""
-    # column by column, in einsum's order for a column-major array: fast for either layout (einsum over the short
-    # rows of a C-contiguous channel is four times slower), and the same sums whatever the layout
+    # squares in one contiguous pass, then summed column by column in the order (x0² + x1²) + x2²: three times
+    # faster than squaring strided columns (and than einsum over the short rows of a C-contiguous channel), and the
+    # same sums whatever the layout
     with np.errstate(over="ignore"):  # a huge row overflows to inf here: row_norms below gives its norm
-        sq = x[:, 0] * x[:, 0]
-        sq += x[:, 1] * x[:, 1]
-        sq += x[:, 2] * x[:, 2]
+        y = np.square(x)
+        sq = y[:, 0] + y[:, 1]
+        sq += y[:, 2]
     out = np.sqrt(sq)
     if sq.size and not (sq.min() > 1e-290 and sq.max() < 1e290):  # NaN fails both
         odd = ~((sq > 1e-290) & (sq < 1e290))
