@@ -11,6 +11,7 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 import inertia
+from inertia.activity import ThresholdClassifier
 from inertia.core.errors import ValidationError
 from inertia.orientation.calibration import SensorToSegment
 
@@ -20,7 +21,21 @@ NOT_ROW_LEARNERS = {
     "different lengths, and apply() maps orientations: no X rows to predict or transform",
 }
 # learners whose rows are a time series declare the checks they cannot pass through expected_failed_checks
-EXPECTED_FAILED: dict[type, dict[str, str]] = {}
+_NULL = ("predict labels a sample where no activity is detected with null_label (None by default): the output mixes "
+         "the classes and None, which scikit-learn's check cannot compare or sort")
+EXPECTED_FAILED: dict[type, dict[str, str]] = {
+    ThresholdClassifier: {
+        "check_fit_score_takes_y": _NULL,
+        "check_supervised_y_2d": _NULL,
+        "check_estimators_nan_inf": "NaN rows are gaps of a recording: they are never detected (labelled null), "
+                                    "not refused",
+        "check_classifiers_train": "a time-series learner: rows are consecutive samples and the refinement acts on "
+                                   "run lengths, so i.i.d. shuffled blobs are not its input (and undetected rows are "
+                                   "null)",
+        "check_classifiers_train(readonly_memmap=True)": "as check_classifiers_train",
+        "check_classifiers_train(readonly_memmap=True,X_dtype=float32)": "as check_classifiers_train",
+    },
+}
 
 
 def _learners() -> dict[str, type]:

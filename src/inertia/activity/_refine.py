@@ -93,24 +93,20 @@ def refine_grid_counts(w: NDArray[np.bool_], pos: NDArray[np.bool_], neg: NDArra
     tp = np.zeros((l1.size, l2.size, l3.size))
     fp = np.zeros_like(tp)
     s0, n0, v0 = _runs(np.asarray(w, dtype=bool))
-    # a step's result changes only where its length passes a run length: evaluate each distinct result once
-    cache1: dict[int, tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]] = {}
+    # a step's result changes only where its length passes a run length: each distinct result is computed once
     inner = ~v0
     if inner.size:
         inner[0] = inner[-1] = False
-    gaps0 = np.sort(n0[inner])
-    for i, a in enumerate(l1):
-        k1 = int(np.searchsorted(gaps0, a, side="left"))
-        if k1 not in cache1:
-            cache1[k1] = _fill(s0, n0, v0, int(a))
-        s1, n1, v1 = cache1[k1]
-        act_lens = np.sort(n1[v1])
-        cache2: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        for j, b in enumerate(l2):
-            k2 = int(np.searchsorted(act_lens, b, side="left"))
-            if k2 not in cache2:
-                cache2[k2] = _step3(*_drop(s1, n1, v1, int(b)), cp, cn, l3)
-            tp[i, j], fp[i, j] = cache2[k2]
+    k1 = np.searchsorted(np.sort(n0[inner]), l1, side="left")
+    for key1 in np.unique(k1):
+        rows = np.flatnonzero(k1 == key1)
+        s1, n1, v1 = _fill(s0, n0, v0, int(l1[rows[0]]))
+        k2 = np.searchsorted(np.sort(n1[v1]), l2, side="left")
+        for key2 in np.unique(k2):
+            cols = np.flatnonzero(k2 == key2)
+            t, f = _step3(*_drop(s1, n1, v1, int(l2[cols[0]])), cp, cn, l3)
+            tp[np.ix_(rows, cols)] = t
+            fp[np.ix_(rows, cols)] = f
     return tp, fp
 
 

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from inertia.activity._refine import refine, refine_grid_counts
@@ -302,6 +303,10 @@ class ThresholdClassifier(ClassifierMixin, BaseEstimator):
     def _prepare(self, X: ArrayLike, y: ArrayLike, groups: ArrayLike | None = None) -> dict[str, Any]:
         """Steps 1-2 for every feature subset: what every configuration of the same data shares."""
         Xv, yv = validate_data(self, X, y, ensure_all_finite="allow-nan", dtype=np.float64)
+        ya = np.asarray(yv, dtype=object)
+        labelled = np.array([not (v is None or v == self.null_label or (isinstance(v, float) and np.isnan(v)))
+                             for v in ya], dtype=bool)
+        check_classification_targets(np.asarray(ya[labelled].tolist()) if labelled.any() else yv)
         n, F = Xv.shape
         is_p, r = self._check_params(F)
         rate = float(self.rate_hz)

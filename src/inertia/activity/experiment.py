@@ -54,8 +54,14 @@ class ExperimentResult(ResultMixin):
     notes: list[str] = field(default_factory=list)
 
     def mean(self, algorithm: str, configuration: str) -> float:
-        """Mean F1w over test subjects."""
-        return float(np.mean(list(self.scores[algorithm][configuration].values())))
+        """Mean F1w over test subjects (NaN when the pair was not run)."""
+        v = list(self.scores[algorithm][configuration].values())
+        return float(np.mean(v)) if v else float("nan")
+
+    def best(self, algorithm: str) -> str:
+        """The configuration of the best mean F1w (an a-posteriori view: the nested choice is in ``nested``)."""
+        run = [c for c in self.scores[algorithm] if self.scores[algorithm][c]]
+        return max(run, key=lambda c: self.mean(algorithm, c))
 
 
 def configurations(nodes: Sequence[str], max_nodes: int | None = None) -> dict[str, list[str]]:
@@ -77,7 +83,7 @@ def _node_features(train: Sequence, nodes: Sequence[str]) -> list[NodeFeatures]:
     return out
 
 
-def _tables(recs: Sequence, nf: list[NodeFeatures], window_s: float) -> list[FeatureTable]:
+def _tables(recs: Sequence, nf: list[NodeFeatures], window_s: float | None) -> list[FeatureTable]:
     return [feature_table(r.acc, r.rate_hz, nf, labels=r.labels, subject=r.subject, baseline_window_s=window_s)
             for r in recs]
 
@@ -105,7 +111,8 @@ def _base_x(t: FeatureTable, nodes: Sequence[str], algo: str) -> np.ndarray:
 
 def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Sequence[str] | None = None,
                    algorithms: Sequence[str] = ("threshold", *BASELINES), window_s: float = 1.0,
-                   step_s: float = 0.2, threshold_params: dict | None = None, nested: bool = True,
+                   step_s: float = 0.5, train_step_s: float = 0.5, threshold_params: dict | None = None,
+                   nested: bool = True,
                    train_fraction: float = 0.5, progress: Callable[[int, int], None] | None = None) -> ExperimentResult:
     """Run the configurations x algorithms experiment on labelled recordings (one per subject).
 
@@ -119,8 +126,9 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
         subject: train on the first ``train_fraction`` of each activity's samples, test on the rest).
     nodes
         The nodes to combine (default: every node of the first recording).
-    window_s, step_s
-        Baselines' window length and hop (s).
+    window_s, step_s, train_step_s
+        Baselines' window length, hop of the test windows and of the training windows (s). The gradient
+        boosting baseline runs on the configuration of every node only (its cost is 100x the others').
     threshold_params
         Extra parameters of :class:`ThresholdClassifier` (e.g. reduced grids).
     progress
@@ -155,17 +163,20 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
             models = _fit_thresholds(tr, configs, params)
             preds["threshold"] = {c: _predict_thr(m, te) for c, m in models.items()}
         hop = max(1, round(step_s * tr.rate_hz))
-        tr_idx = np.flatnonzero((np.arange(tr.n) % hop == 0) & (tr.labels != ""))
+        tr_hop = max(1, round(train_step_s * tr.rate_hz))
+        tr_idx = np.flatnonzero((np.arange(tr.n) % tr_hop == 0) & (tr.labels != ""))
         te_idx = np.arange(0, te.n, hop)
         for algo in algorithms:
             if algo == "threshold":
                 continue
             preds[algo] = {}
             for c, cn in configs.items():
+                if algo == "hgb" and len(cn) != len(nodes):
+                    continue
                 est = baseline(algo).fit(_base_x(tr, cn, algo)[tr_idx], tr.labels[tr_idx])
                 preds[algo][c] = hold(est.predict(_base_x(te, cn, algo)[te_idx]), te_idx, te.n)
         for algo, byc in preds.items():
-            for c, p in byc.items():
+            for c, p in byc.items():  # hgb: the all-node configuration only
                 res.scores[algo][c][subj] = f1_weighted(te.labels, p)
                 res.scores_with_null[algo][c][subj] = f1_weighted(te.labels, p, with_null=True)
         if nested and protocol == "loso" and "threshold" in algorithms and len(train) >= 2:
@@ -173,8 +184,8 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
             for itest in train:
                 itrain = [r for r in train if r is not itest]
                 inf = _node_features(itrain, nodes)
-                itr = FeatureTable.concat(_tables(itrain, inf, window_s))
-                ite = FeatureTable.concat(_tables([itest], inf, window_s))
+                itr = FeatureTable.concat(_tables(itrain, inf, None))
+                ite = FeatureTable.concat(_tables([itest], inf, None))
                 for c, m in _fit_thresholds(itr, configs, params).items():
                     inner[c].append(f1_weighted(ite.labels, _predict_thr(m, ite)))
             for tag, limit in (("best", len(nodes)), ("best_max3", 3)):
@@ -182,7 +193,8 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
                 best = max(cands, key=lambda c: (np.mean(inner[c]), -len(configs[c])))
                 row: dict[str, str | float] = {"configuration": best, "inner_f1_weighted": float(np.mean(inner[best]))}
                 for algo in preds:
-                    row[algo] = res.scores[algo][best][subj]
+                    if subj in res.scores[algo][best]:
+                        row[algo] = res.scores[algo][best][subj]
                 res.nested.setdefault(tag, {})[subj] = row
         say(k + 1, len(folds))
     return res

@@ -89,7 +89,7 @@ def classify(model_path: Annotated[Path, typer.Option("--model", help="A model w
     from inertia.cli.console import check_output, err_line, say
     from inertia.core.atomic import write_text
     from inertia.core.errors import ValidationError
-    from inertia.io import open_recording
+    from inertia.io.open import open_recording
 
     check_output(out, suffixes=(".csv",))
     model = ActivityModel.load(model_path)
@@ -145,7 +145,7 @@ def evaluate(dataset: DatasetOpt,
         else:
             raise ValidationError(f"--dataset must be dsads or hapt, got {dataset!r}")
     for algo in res.scores:
-        best = max(res.scores[algo], key=lambda c: res.mean(algo, c))
+        best = res.best(algo)
         say(f"{algo:10s} best configuration {best}: F1w {res.mean(algo, best):.3f}")
     for tag, rows in res.nested.items():
         say(f"nested {tag}: " + ", ".join(f"{s}: {r['configuration']} {r['threshold']:.3f}"

@@ -1,0 +1,130 @@
+"""Benchmark of inertia.activity: training time of the threshold classifier and online throughput of every algorithm.
+
+Prints JSON. Training: DSADS subjects 1-3 (one LOSO training set), every feature of the 5 units (p and dev on
+each: F = 10), the thesis's full default grids; the plain baseline is a straightforward loop over the same
+combinations (AND of the detections, F1 per combination; refinement by running the refinement per grid point),
+timed on a reduced grid and extrapolated per combination to the full grid. Online: samples/s of the chunked
+online phase (blocks of 10 000 samples, same labels as sample by sample: tests/activity/test_threshold.py) and of
+each baseline's predict on window-mean rows.
+
+    INERTIA_DATA=/work/data-home PYTHONPATH=src python benchmarks/activity.py --json .out/bench.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import time
+
+import numpy as np
+
+from inertia.activity._refine import refine
+from inertia.activity._threshold import L1_GRID_S, L23_GRID_S, R_GRID, OnlineThreshold, ThresholdClassifier
+from inertia.activity.baselines import BASELINES, baseline
+from inertia.activity.features import FeatureTable, NodeFeatures, feature_table, main_axis
+from inertia.activity.protocols.data import load_dsads
+
+
+def _f1(w: np.ndarray, pos: np.ndarray, neg: np.ndarray) -> float:
+    tp, fp = np.sum(w & pos), np.sum(w & neg)
+    return 2 * tp / (tp + fp + pos.sum()) if tp + fp + pos.sum() else 0.0
+
+
+def plain_training(model: ThresholdClassifier, X, y, groups, subsets, r_grid, l1, l2, l3) -> tuple[float, int]:
+    """The straightforward loop of ch. 3.2.2 over (activity, C_a, r_p, r_dev, s), then (l1, l2, l3, s)."""
+    st = model._prepare(X, y, groups)  # thresholds per separation, shared (cheap): the loop is what is timed
+    codes, sel, thr, is_p = st["codes"], st["sel"], st["thr"], st["is_p"]
+    t0 = time.perf_counter()
+    n = 0
+    for a in range(st["classes"].size):
+        best, arg = -1.0, None
+        for c in subsets:
+            for rp, rd in itertools.product(range(len(r_grid)), repeat=2):
+                f = 0.0
+                for s, (_, te) in enumerate(sel):
+                    w = np.ones(te.size, bool)
+                    for j in c:
+                        ri = rp if is_p[j] else rd
+                        w &= (X[te, j] >= thr[s][0][a, ri, j]) & (X[te, j] <= thr[s][1][a, ri, j])
+                    co = codes[te]
+                    f += _f1(w, co == a, (co >= 0) & (co != a))
+                    n += 1
+                if f > best:
+                    best, arg = f, (c, rp, rd)
+        c, rp, rd = arg
+        for s, (_, te) in enumerate(sel):
+            co = codes[te]
+            w = np.ones(te.size, bool)
+            for j in c:
+                ri = rp if is_p[j] else rd
+                w &= (X[te, j] >= thr[s][0][a, ri, j]) & (X[te, j] <= thr[s][1][a, ri, j])
+            for a1, a2, a3 in itertools.product(l1, l2, l3):
+                _f1(refine(w, a1, a2, a3), co == a, (co >= 0) & (co != a))
+                n += 1
+    return time.perf_counter() - t0, n
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data-dir", default=None, help="the DSADS folder (default: $INERTIA_DATA/dsads)")
+    ap.add_argument("--json", default=None, help="also write the JSON here")
+    args = ap.parse_args()
+    recs = load_dsads(args.data_dir, [1, 2, 3])
+    nodes = [NodeFeatures(n, ("p", "dev"), main_axis(np.concatenate([r.acc[n][r.labels == "stand"] for r in recs])))
+             for n in recs[0].acc]
+    table = FeatureTable.concat([feature_table(r.acc, r.rate_hz, nodes, labels=r.labels, subject=r.subject,
+                                               baseline_window_s=1.0) for r in recs])
+    X, y, g = table.values, table.labels, table.subject
+    F = X.shape[1]
+    out: dict = {"data": "DSADS subjects 1-3, 25 Hz", "n_samples": int(table.n), "n_features": F}
+    model = ThresholdClassifier(rate_hz=25.0, feature_kinds=table.kinds, null_label="")
+    t0 = time.perf_counter()
+    model.fit(X, y, groups=g)
+    out["train_full_grid_s"] = time.perf_counter() - t0
+    R = len(R_GRID)
+    L1 = np.unique(np.round(np.asarray(L1_GRID_S) * 25)).size
+    L23 = np.unique(np.round(np.asarray(L23_GRID_S) * 25)).size
+    A, S = model.classes_.size, 3
+    full_combos = A * S * ((2 ** F - 1) * R * R + L1 * L23 * L23)
+    out["full_grid_combinations"] = int(full_combos)
+    # the plain loop on a reduced grid: subsets of at most 2 features, R = {95, 100}, 3 x 3 x 3 lengths
+    subsets = [c for k in (1, 2) for c in itertools.combinations(range(F), k)]
+    plain_s, n_plain = plain_training(model, X, y, g, subsets, (95, 100), (0, 10, 25), (0, 40, 80), (0, 40, 80))
+    per = plain_s / n_plain
+    out["plain_loop"] = {"reduced_grid_combinations": n_plain, "seconds": plain_s, "seconds_per_combination": per,
+                         "extrapolated_full_grid_s": per * full_combos}
+    out["speedup_vs_plain"] = per * full_combos / out["train_full_grid_s"]
+    # online throughput
+    Xt = np.tile(X, (8, 1))[:1_200_000]
+    on = OnlineThreshold(model)
+    t0 = time.perf_counter()
+    k = 0
+    for i in range(0, Xt.shape[0], 10_000):
+        k += on.update(Xt[i:i + 10_000]).size
+    k += on.finish().size
+    thr = {"threshold": Xt.shape[0] / (time.perf_counter() - t0)}
+    assert k == Xt.shape[0]
+    means = np.column_stack([table.extra[f"{nf.node}.mean"] for nf in nodes])
+    har = np.column_stack([table.extra[f"{nf.node}.har"] for nf in nodes])
+    lab = np.flatnonzero(y != "")[::12]
+    for name in BASELINES:
+        Z = har if name == "hgb" else means
+        est = baseline(name).fit(Z[lab], y[lab])
+        q = Z[: 20_000]
+        t0 = time.perf_counter()
+        est.predict(q)
+        thr[name] = q.shape[0] / (time.perf_counter() - t0)
+    out["online_samples_per_s"] = thr
+    out["online_note"] = ("threshold: chunked online phase (10 000-sample blocks, F = 10, A = 4); baselines: predict "
+                          f"on per-sample window-mean rows (HAR features for hgb), trained on {lab.size} rows")
+    text = json.dumps(out, indent=2)
+    print(text)
+    if args.json:
+        from inertia.core.atomic import write_text
+
+        write_text(args.json, text + "\n")
+
+
+if __name__ == "__main__":
+    main()
