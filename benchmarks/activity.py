@@ -65,6 +65,40 @@ def plain_training(model: ThresholdClassifier, X, y, groups, subsets, r_grid, l1
     return time.perf_counter() - t0, n
 
 
+def complexity(seed: int = 0) -> list[dict]:
+    """Table 3.1 measured: online cost per sample (us) of every algorithm as F, A and the training size D grow.
+
+    Synthetic episodes (features drawn around one centre per activity); the threshold classifier is trained
+    with small refinement grids (its online cost does not depend on the grids' size).
+    """
+    rng = np.random.default_rng(seed)
+    rows = []
+    small = {"l1_grid_s": (0, 0.4), "l2_grid_s": (0, 0.8), "l3_grid_s": (0, 0.8)}
+    for F, A, D in [(2, 4, 20_000), (4, 4, 20_000), (8, 4, 20_000), (8, 2, 20_000), (8, 8, 20_000),
+                    (8, 4, 5_000), (8, 4, 80_000)]:
+        centres = rng.uniform(-1, 1, (A, F))
+        lab = np.repeat(rng.integers(0, A, D // 50), 50)[:D]
+        X = centres[lab] + 0.1 * rng.standard_normal((lab.size, F))
+        y = np.array([f"a{k}" for k in lab])
+        Xq = np.tile(X, (5, 1))
+        row = {"F": F, "A": A, "D": int(lab.size)}
+        m = ThresholdClassifier(rate_hz=25.0, feature_kinds=["dev"] * F, **small).fit(X, y)
+        on = OnlineThreshold(m)
+        t0 = time.perf_counter()
+        for i in range(0, Xq.shape[0], 10_000):
+            on.update(Xq[i:i + 10_000])
+        on.finish()
+        row["threshold"] = 1e6 * (time.perf_counter() - t0) / Xq.shape[0]
+        for name in ("knn1", "knn3", "ncc", "lda", "qda"):
+            est = baseline(name).fit(X, y)
+            q = Xq[:20_000]
+            t0 = time.perf_counter()
+            est.predict(q)
+            row[name] = 1e6 * (time.perf_counter() - t0) / q.shape[0]
+        rows.append(row)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data-dir", default=None, help="the DSADS folder (default: $INERTIA_DATA/dsads)")
@@ -116,6 +150,7 @@ def main() -> None:
         est.predict(q)
         thr[name] = q.shape[0] / (time.perf_counter() - t0)
     out["online_samples_per_s"] = thr
+    out["complexity_us_per_sample"] = complexity()
     out["online_note"] = ("threshold: chunked online phase (10 000-sample blocks, F = 10, A = 4); baselines: predict "
                           f"on per-sample window-mean rows (HAR features for hgb), trained on {lab.size} rows")
     text = json.dumps(out, indent=2)

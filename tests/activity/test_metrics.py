@@ -39,3 +39,18 @@ def test_experiment_figures():
                             "lda": {"a": {"1": 0.4}, "a+b": {}}})
     assert res.best("threshold") == "a+b" and np.isnan(res.mean("lda", "a+b"))
     assert isinstance(plot_configurations(res), Figure) and isinstance(plot_by_node_count(res), Figure)
+
+
+def test_rotational_noise_degrades_with_the_angle_and_gives_a_range(dsads_dir):
+    from inertia.activity.plots import plot_robustness
+    from inertia.activity.protocols.data import load_dsads
+    from inertia.activity.robustness import admissible_range, rotational_noise
+
+    recs = load_dsads(dsads_dir)
+    res = rotational_noise(recs, ["torso", "right_leg"], [-90, -30, 0, 30, 90], axes=("z",),
+                           threshold_params={"l1_grid_s": (0,), "l2_grid_s": (0, 1), "l3_grid_s": (0,)})
+    f = res.f1_weighted["z"]
+    assert f[2] > 0.9 and f[0] < f[2] and f[4] < f[2]  # a 90 deg rotation breaks the p-features
+    lo, hi = admissible_range(res, "z", 0.7)
+    assert lo <= 0 <= hi and (lo, hi) != (-90, 90)
+    assert isinstance(plot_robustness(res), Figure)

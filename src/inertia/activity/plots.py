@@ -11,8 +11,9 @@ from matplotlib.figure import Figure
 
 from inertia.activity.experiment import ExperimentResult
 from inertia.activity.metrics import ClassificationReport
+from inertia.activity.robustness import RobustnessResult
 
-__all__ = ["plot_by_node_count", "plot_configurations", "plot_confusion"]
+__all__ = ["plot_by_node_count", "plot_configurations", "plot_confusion", "plot_robustness"]
 
 
 def _axes(ax: Axes | None, size: tuple[float, float]) -> tuple[Figure, Axes]:
@@ -72,6 +73,21 @@ def plot_by_node_count(res: ExperimentResult, *, ax: Axes | None = None) -> Figu
     ax.set_xlabel("number of nodes")
     ax.set_ylabel("F1w (mean)")
     ax.set_xticks(counts)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_robustness(res: RobustnessResult, minimum: float = 0.7, *, ax: Axes | None = None) -> Figure:
+    """Mean F1w against the rotation angle about each axis, with the admissible minimum dashed (fig. 3.9 a)."""
+    fig, ax = _axes(ax, (5, 3.5))
+    for axis, f in res.f1_weighted.items():
+        ax.plot(res.angles_deg, f, marker="o", label=f"about sensor {axis}")
+    ax.axhline(minimum, ls="--", color="gray")
+    ax.set_xlabel("rotation (deg)")
+    ax.set_ylabel("F1w (mean over test subjects)")
+    ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
