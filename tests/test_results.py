@@ -38,6 +38,9 @@ NOT_RESULTS = {
     "inertia.batch._inputs.InputSet": "a batch run's work list, rebuilt from the inputs each run",
     "inertia.batch._task.Task": "one unit of a batch run's work (its record is FileOutcome)",
     "inertia.batch.pipelines.OrientationPipeline": "a configured pipeline; the run records its fingerprint",
+    "inertia.activity.features.FeatureTable": "per-sample features rebuilt from the recordings (large arrays)",
+    "inertia.activity.features.NodeFeatures": "a node's feature configuration; persisted inside ActivityModel's JSON",
+    "inertia.activity.protocols.data.LabelledRecording": "a dataset's recording as loaded, rebuilt from the files",
 }
 # owned by the evaluation slice, which adopts ResultMixin when the benchmark moves to inertia.evaluation
 NOT_YET: set[str] = set()
