@@ -30,6 +30,10 @@ HELP_WORDS: dict[str, list[str]] = {
     "posture run": ["metres", "dBm", "m/s^2", "Z up", "time in s"],
     "posture evaluate": ["cm", "metres"],
     "posture calibrate": ["dB", "cm"],
+    "activity train": ["m/s^2", "dimensionless", "in s", "Hz"],
+    "activity test": ["fractions (0-1)", "Hz"],
+    "activity classify": ["m/s^2", "time in s"],
+    "activity evaluate": ["fraction (0-1)", "in s", "m/s^2"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

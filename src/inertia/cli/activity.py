@@ -43,7 +43,11 @@ def train(dataset: DatasetOpt, out: Annotated[Path, typer.Option("--out", help="
           nodes: Annotated[list[str] | None, typer.Option(
               "--nodes", help="Nodes to use (DSADS: torso, right_arm, left_arm, right_leg, left_leg; default all).")]
           = None) -> None:
-    """Train the threshold classifier with the thesis's default grids and write the model as JSON."""
+    """Train the threshold classifier with the thesis's default grids and write the model as JSON.
+
+    Reads accelerometers in m/s^2 (the dataset's own units converted once). The model lists p-feature thresholds
+    (dimensionless), dev-feature thresholds in m/s^2, refinement lengths in s and the training rate in Hz.
+    """
     from inertia.activity.model import train_model
     from inertia.cli.console import check_output, say
 
@@ -59,7 +63,11 @@ def train(dataset: DatasetOpt, out: Annotated[Path, typer.Option("--out", help="
 def test(model_path: Annotated[Path, typer.Option("--model", help="A model written by train.")],
          dataset: DatasetOpt, data_dir: DataDirOpt = None, subjects: SubjectsOpt = None,
          json_out: Annotated[Path | None, typer.Option("--json", help="Write the scores as JSON.")] = None) -> None:
-    """Score a model on labelled data: weighted F1 without and with null, per class, confusion matrix."""
+    """Score a model on labelled data: weighted F1 without and with null, per class, confusion matrix.
+
+    F1, precision and recall are fractions (0-1); supports are sample counts. A recording at another rate than
+    the model's (Hz) is resampled first (a note says so).
+    """
     from inertia.activity.model import ActivityModel, test_model
     from inertia.activity.protocols.data import subjects_in
     from inertia.cli.console import check_output, err_line, say
@@ -84,7 +92,11 @@ def classify(model_path: Annotated[Path, typer.Option("--model", help="A model w
              nodes: Annotated[list[str] | None, typer.Option(
                  "--nodes", help="REC=MODEL: the recording's sensor REC is the model's node MODEL (repeat).")]
              = None) -> None:
-    """Label every sample of a recording (null where no activity is detected)."""
+    """Label every sample of a recording (null where no activity is detected).
+
+    The accelerometers must be in m/s^2 (or a unit convertible to it); the labels CSV has time_s (time in s from
+    the recording's clock) and label.
+    """
     from inertia.activity.model import ActivityModel
     from inertia.cli.console import check_output, err_line, say
     from inertia.core.atomic import write_text
@@ -127,7 +139,10 @@ def evaluate(dataset: DatasetOpt,
              algorithms: Annotated[list[str] | None, typer.Option(
                  "--algorithms", help="threshold, knn1, knn3, ncc, lda, qda, hgb (repeat; default all).")] = None,
              ) -> None:
-    """Run every algorithm and node configuration under a protocol; print the mean F1w per configuration."""
+    """Run every algorithm and node configuration under a protocol; print the mean F1w per configuration.
+
+    F1w is a fraction (0-1); window lengths and refinement lengths are in s, accelerometers in m/s^2.
+    """
     from inertia.activity.protocols.dsads import run_dsads
     from inertia.activity.protocols.hapt import run_hapt
     from inertia.cli.console import check_output, counted, say
