@@ -38,6 +38,8 @@ NOT_RESULTS = {
     "inertia.batch._inputs.InputSet": "a batch run's work list, rebuilt from the inputs each run",
     "inertia.batch._task.Task": "one unit of a batch run's work (its record is FileOutcome)",
     "inertia.batch.pipelines.OrientationPipeline": "a configured pipeline; the run records its fingerprint",
+    "inertia.reconstruct.database.ShapeDatabase": "an array container (~100 MB) with its own versioned npz format "
+                                                  "(ShapeDatabase.save/load)",
 }
 # owned by the evaluation slice, which adopts ResultMixin when the benchmark moves to inertia.evaluation
 NOT_YET: set[str] = set()
@@ -145,6 +147,8 @@ def _factories() -> dict[str, Any]:
                                                                         (0.1, 0.0, 0.0), None),
         "inertia.sensors.noise.ImuNoise": lambda c: c("x", ChannelNoise(0.01, (0.1, 0.0, -0.1)), ChannelNoise(),
                                                       ChannelNoise(bandwidth=20.0), ChannelNoise(), 1e-4, "test"),
+        "inertia.reconstruct.features.Features": lambda c: c(("pelvis", "ankle_left"), np.stack([Q[[0, 2]]] * 2, 1),
+                                                             np.array([[0.5], [np.nan]]), None),
         "inertia.sensors.synthesize.VirtualSignals": lambda c: c(np.arange(2.0), np.arange(2.0), Q[:2], F, None,
                                                                  F, None, np.array([1.0, np.nan])),
     }

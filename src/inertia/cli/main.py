@@ -47,6 +47,8 @@ GROUPS: list[tuple[str, str, str]] = [
     ("datasets", "datasets", "The data home ($INERTIA_DATA): list, fetch and verify the known datasets."),
     ("orientation", "orientation", "Orientation estimation (vqf, madgwick, accel_inclination) and its benchmark."),
     ("body", "body", "Body model: stick figures, BVH export, virtual sensors from motion capture."),
+    ("reconstruct", "reconstruct", "Motion reconstruction from 5 sensors by nearest-neighbour search (thesis ch. 5): "
+                                   "database, run, evaluate."),
 ]
 
 

@@ -1,0 +1,212 @@
+"""``inertia reconstruct``: build a shape database, reconstruct motions from five sensors, evaluate, run the
+thesis's studies (ch. 5)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from inertia.cli.console import check_output, counted, say
+
+HELP = "Motion reconstruction from 5 sensors by nearest-neighbour search (thesis ch. 5): database, run, evaluate."
+
+app = typer.Typer(help=HELP, no_args_is_help=True, add_completion=False, rich_markup_mode=None)
+experiment = typer.Typer(help="The studies of ch. 5.6: leave-one-task-family-out and the sweeps.",
+                         no_args_is_help=True, add_completion=False, rich_markup_mode=None)
+app.add_typer(experiment, name="experiment")
+
+DbOpt = Annotated[Path, typer.Option("--db", help="A shape database written by `build-db` (.npz).")]
+KOpt = Annotated[int, typer.Option("--k", min=1, help="Neighbours interpolated (eq. 5.30).")]
+FeatOpt = Annotated[str, typer.Option("--features", help="Comma-separated subset of ro,rr,rh (gamma 1 each).")]
+SensOpt = Annotated[str, typer.Option("--sensors", help="Comma-separated sensors, the pelvis included.")]
+ALL_SENSORS = "pelvis,wrist_left,wrist_right,ankle_left,ankle_right"
+
+
+def _write_json(path: Path, data: dict) -> None:
+    from inertia.core.atomic import write_text
+    from inertia.core.results import dumps
+
+    write_text(path, dumps(data, indent=2) + "\n")
+
+
+@app.command("build-db")
+def build_db(
+    dirs: Annotated[list[Path], typer.Argument(metavar="BVH_DIR", help="Folders searched recursively for .bvh "
+                                                                       "(symlinks followed), or BVH files.")],
+    out: Annotated[Path, typer.Option("--out", help="The database file to write (.npz).")],
+    extend: Annotated[bool, typer.Option("--extend", help="Add to the existing --out database: only files it does "
+                                                          "not hold yet are read; its rows are kept as they are.")]
+    = False,
+) -> None:
+    """Build a shape database (eqs. 5.10-5.11, 5.21) from motion-capture files; task labels from the dataset's
+    json/cfg files when present, else from the file name."""
+    from inertia.reconstruct.database import ShapeDatabase, build_database
+    from inertia.reconstruct.protocols import find_motion_files, read_motions
+
+    check_output(out, suffixes=(".npz",))
+    files = find_motion_files(dirs)
+    if not files:
+        raise typer.BadParameter(f"no .bvh file under {', '.join(map(str, dirs))}", param_hint="BVH_DIR")
+    t0 = time.perf_counter()
+    base = ShapeDatabase.load(out) if extend and out.exists() else None
+    if base is not None:
+        held = {str(Path(r["file"]).resolve()) for r in base.recordings if r.get("file")}
+        files = [f for f in files if str(f.resolve()) not in held]
+    with counted("reading motions") as progress:
+        motions = read_motions(files, progress=lambda i, n, _name: progress(i, n))
+        if base is None:
+            db = build_database(motions)
+        else:
+            db = base.extend(motions)
+    db.metadata.setdefault("sources", [])
+    db.metadata["sources"] = sorted(set(db.metadata["sources"]) | {str(d) for d in dirs})
+    db.save(out)
+    s = db.summary()
+    say(f"{out}: {s['rows']} poses from {s['recordings']} recordings ({len(files)} read now, "
+        f"{time.perf_counter() - t0:.1f} s); per family: "
+        + ", ".join(f"{k} {v}" for k, v in s["rows_per_family"].items()))
+
+
+@app.command()
+def evaluate(
+    db: DbOpt,
+    test_dir: Annotated[list[Path], typer.Option("--test-dir", help="Folder(s) or BVH files of the test motions.")],
+    json_out: Annotated[Path, typer.Option("--json", help="Write the result here (JSON).")],
+    k: KOpt = 33,
+    features: FeatOpt = "ro,rr,rh",
+    sensors: SensOpt = ALL_SENSORS,
+    bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
+                                                                            "frame (0: off).")] = 1,
+) -> None:
+    """Reconstruct every test motion (ideal features) against the database and score it; a test motion that is
+    also in the database is left out of it for its own queries (the output lists these)."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.evaluate import evaluate_motions
+    from inertia.reconstruct.protocols import find_motion_files, read_motions
+
+    check_output(json_out, "--json")
+    database = ShapeDatabase.load(db)
+    files = find_motion_files(test_dir)
+    if not files:
+        raise typer.BadParameter("no .bvh file found", param_hint="--test-dir")
+    motions = list(read_motions(files))
+    with counted("reconstructing") as progress:
+        res, _ = evaluate_motions(database, motions, k=k, gamma=features, sensors=sensors,
+                                  bounds_every=bounds_every, progress=progress)
+    _write_json(json_out, res.flat())
+    m = res.metrics
+    say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s: e^P {m['position_error_cm']:.2f} cm, "
+        f"e^O {m['orientation_error_deg']:.2f} deg, relative accuracy {m['relative_accuracy_pct']:.1f} %")
+    for note in res.excluded:
+        say(f"excluded: {note}")
+
+
+@app.command()
+def run(
+    db: DbOpt,
+    input_file: Annotated[Path, typer.Option("--input", help="A recording (.npz/.parquet stream of <sensor>.quat, "
+                                                             "<a>-<b>.range, <sensor>.baro) or a BVH (ideal "
+                                                             "features from its mocap).")],
+    out: Annotated[Path, typer.Option("--out", help="The reconstructed motion (.bvh).")],
+    k: KOpt = 33,
+    features: FeatOpt = "ro,rr,rh",
+    sensors: SensOpt = ALL_SENSORS,
+) -> None:
+    """Reconstruct a full-body motion from a recording and write it as BVH (pelvis at the origin, or on the
+    input's pelvis trajectory for a BVH input)."""
+    from inertia.reconstruct import Reconstructor, ideal_features
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.output import motion_from_reconstruction
+    from inertia.reconstruct.protocols import read_motion
+    from inertia.reconstruct.recording import read_recording
+
+    check_output(out, suffixes=(".bvh",))
+    database = ShapeDatabase.load(db)
+    origin = None
+    if input_file.suffix.lower() == ".bvh":
+        motion = read_motion(input_file)
+        feats = ideal_features(motion, sensors)
+        rate = motion.rate
+        origin = motion.position("pelvis")
+    else:
+        feats, stream = read_recording(input_file, sensors)
+        rate = stream.rate or 30.0
+    recon = Reconstructor(database, sensors=sensors, k=k, gamma=features)
+    with counted("reconstructing") as progress:
+        rec = recon.reconstruct(feats, progress=progress)
+    motion_out = motion_from_reconstruction(database.skeleton, rec, rate, origin=origin, source=str(input_file))
+    motion_out.to_bvh(out)
+    say(f"{out}: {motion_out.n_frames} frames at {rate:g} Hz ({', '.join(recon.sensors)}; k={k})")
+
+
+@experiment.command("loto")
+def loto_cmd(
+    db: DbOpt,
+    json_out: Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")],
+    k: KOpt = 33,
+    features: FeatOpt = "ro,rr,rh",
+    sensors: SensOpt = ALL_SENSORS,
+    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
+                                                                          "is a query (1: all).")] = 1,
+    bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
+                                                                            "query (0: off).")] = 10,
+    family: Annotated[list[str] | None, typer.Option("--family", help="Only these families (repeatable).")] = None,
+) -> None:
+    """Leave-one-task-family-out over the database (ideal features), per family and on average, with the files
+    of every fold."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.experiments import loto
+
+    check_output(json_out, "--json")
+    database = ShapeDatabase.load(db)
+    with counted("leave-one-family-out") as progress:
+        def step(fam: str, done: int, total: int) -> None:
+            progress(done, total)
+
+        res = loto(database, k=k, sensors=sensors, gamma=features, query_every=query_every,
+                   bounds_every=bounds_every, families=family, progress=step)
+    _write_json(json_out, res.to_dict())
+    for f in res.folds:
+        m = f.evaluation.metrics
+        say(f"{f.family:10s} {f.evaluation.frames:6d} frames {len(f.files):4d} files: e^P "
+            f"{m['position_error_cm']:.2f} cm, e^O {m['orientation_error_deg']:.2f} deg, "
+            f"rel. acc. {m['relative_accuracy_pct']:.1f} %")
+    a = res.average
+    say(f"average    e^P {a['position_error_cm']:.2f} cm, e^O {a['orientation_error_deg']:.2f} deg, rel. acc. "
+        f"{a['relative_accuracy_pct']:.1f} %; {a['frames_per_s']:.1f} frames/s; {res.elapsed_s:.0f} s")
+
+
+@experiment.command("sweep")
+def sweep_cmd(
+    over: Annotated[str, typer.Argument(help="k | features | sensors")],
+    db: DbOpt,
+    json_out: Annotated[Path, typer.Option("--json", help="Write the sweep here (JSON).")],
+    k: KOpt = 33,
+    features: FeatOpt = "ro,rr,rh",
+    sensors: SensOpt = ALL_SENSORS,
+    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
+                                                                          "is a query.")] = 10,
+    bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
+                                                                            "query (0: off).")] = 0,
+) -> None:
+    """One leave-one-task-family-out study per value of k (fig. 5.4), per feature combination (fig. 5.5) or per
+    sensor configuration (figs. 5.6-5.7), on the same folds; timed in the output."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.experiments import sweep
+
+    check_output(json_out, "--json")
+    database = ShapeDatabase.load(db)
+    t0 = time.perf_counter()
+    with counted(f"sweep over {over}") as progress:
+        res = sweep(database, over, k=k, sensors=sensors, features=features, query_every=query_every,
+                    bounds_every=bounds_every, progress=lambda _w, d, n: progress(d, n))
+    out = {"over": over, "query_every": query_every, "bounds_every": bounds_every,
+           "elapsed_s": time.perf_counter() - t0, "points": [r.to_dict() for r in res]}
+    _write_json(json_out, out)
+    for r in res:
+        a = r.average
+        say(f"{r.name:50s} e^P {a['position_error_cm']:.2f} cm, e^O {a['orientation_error_deg']:.2f} deg "
+            f"({r.elapsed_s:.0f} s)")
