@@ -22,6 +22,10 @@ HELP_WORDS: dict[str, list[str]] = {
     "body show": ["metres", "Z up", "cm"],
     "body animate": ["metres", "Z up", "frames per second", "10 ms", "seconds"],
     "body export": ["centimetres", "Y up", "degrees", "1 / rate s"],
+    "reconstruct build-db": ["metres", "Z up", QUAT],
+    "reconstruct evaluate": ["cm", "degrees", "%", "frames_per_s"],
+    "reconstruct run": [QUAT, "segment-to-world", "Z up", "Pa", "centimetres", "Y up", "degrees"],
+    "reconstruct experiment": ["cm", "degrees", "%"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

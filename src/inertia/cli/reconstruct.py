@@ -14,7 +14,8 @@ from inertia.cli.console import check_output, counted, say
 HELP = "Motion reconstruction from 5 sensors by nearest-neighbour search (thesis ch. 5): database, run, evaluate."
 
 app = typer.Typer(help=HELP, no_args_is_help=True, add_completion=False, rich_markup_mode=None)
-experiment = typer.Typer(help="The studies of ch. 5.6: leave-one-task-family-out and the sweeps.",
+experiment = typer.Typer(help="The studies of ch. 5.6: leave-one-task-family-out and the sweeps over k, features "
+                              "and sensor sets (errors in cm and degrees, relative accuracy in %).",
                          no_args_is_help=True, add_completion=False, rich_markup_mode=None)
 app.add_typer(experiment, name="experiment")
 
@@ -42,7 +43,10 @@ def build_db(
     = False,
 ) -> None:
     """Build a shape database (eqs. 5.10-5.11, 5.21) from motion-capture files; task labels from the dataset's
-    json/cfg files when present, else from the file name."""
+    json/cfg files when present, else from the file name.
+
+    BVH centimetres are read as metres, Y up turned Z up; shapes are quaternions [w, x, y, z] relative to the
+    pelvis, positions in metres in the pelvis frame."""
     from inertia.reconstruct.database import ShapeDatabase, build_database
     from inertia.reconstruct.protocols import find_motion_files, read_motions
 
@@ -82,7 +86,10 @@ def evaluate(
                                                                             "frame (0: off).")] = 1,
 ) -> None:
     """Reconstruct every test motion (ideal features) against the database and score it; a test motion that is
-    also in the database is left out of it for its own queries (the output lists these)."""
+    also in the database is left out of it for its own queries (the output lists these).
+
+    JSON keys: position_error_cm (eq. 5.33), orientation_error_deg (eq. 5.34, degrees), relative_accuracy_pct
+    (eq. 5.41, %), joint_position_error_cm, jitter (m/s^3), frames, frames_per_s, per_task, excluded."""
     from inertia.reconstruct.database import ShapeDatabase
     from inertia.reconstruct.evaluate import evaluate_motions
     from inertia.reconstruct.protocols import find_motion_files, read_motions
@@ -116,7 +123,10 @@ def run(
     sensors: SensOpt = ALL_SENSORS,
 ) -> None:
     """Reconstruct a full-body motion from a recording and write it as BVH (pelvis at the origin, or on the
-    input's pelvis trajectory for a BVH input)."""
+    input's pelvis trajectory for a BVH input).
+
+    The recording's <sensor>.quat are segment-to-world quaternions [w, x, y, z] (world Z up), ranges in m,
+    pressures in Pa. The BVH is written in centimetres, Y up, angles in degrees, as `inertia body export`."""
     from inertia.reconstruct import Reconstructor, ideal_features
     from inertia.reconstruct.database import ShapeDatabase
     from inertia.reconstruct.output import motion_from_reconstruction
