@@ -78,6 +78,12 @@ def reconstruct_one(db, sensors, q_sensors, ranges, heights, k, gamma):
     out[ref] = q_ref
     for j, o in enumerate(db.others):
         out[o] = rot.multiply(q_ref, shape[j])
+    # not in the thesis (one decision of the runtime): segments above the reference (a mocap helper root) are not
+    # body segments and are set to the world frame
+    p = int(db.skeleton.parents[ref])
+    while p >= 0:
+        out[p] = [1.0, 0.0, 0.0, 0.0]
+        p = int(db.skeleton.parents[p])
     for b, s in enumerate(sensors):
         out[db.sensor_segment(s)] = q_sensors[b]
     return out, order, wk

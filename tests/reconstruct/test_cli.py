@@ -124,3 +124,17 @@ def test_loto_folds_hold_out_whole_families(tmp_path, capsys):
     assert "running" in out and "average" in out
     data = json.loads(js.read_text())
     assert [f["family"] for f in data["folds"]] == ["running"] and len(data["folds"][0]["files"]) == 2
+
+
+def test_figures_are_written(tmp_path, capsys):
+    motions = [varied_motion(i, 20, 0.7 + 0.1 * i, t) for i, t in enumerate(TASKS)]
+    db = build_database(motions)
+    pts = sweep(db, "k", query_every=5)
+    js = tmp_path / "sweep.json"
+    js.write_text(json.dumps({"over": "k", "points": [p.to_dict() for p in pts]}))
+    db_path = db.save(tmp_path / "db.npz")
+    code, out, err = run_main(capsys, "reconstruct", "figures", "--db", str(db_path), "--out", str(tmp_path / "img"),
+                              "--sweep", str(js), "--k", "3", "--animation-s", "0.4")
+    assert code == 0, err
+    for name in ("reconstruct_poses.png", "reconstruct_walk.gif", "reconstruct_sweep_k.png"):
+        assert (tmp_path / "img" / name).stat().st_size > 1000, out

@@ -220,3 +220,56 @@ def sweep_cmd(
         a = r.average
         say(f"{r.name:50s} e^P {a['position_error_cm']:.2f} cm, e^O {a['orientation_error_deg']:.2f} deg "
             f"({r.elapsed_s:.0f} s)")
+
+
+@app.command()
+def figures(
+    db: DbOpt,
+    out: Annotated[Path, typer.Option("--out", help="Folder for the PNG/GIF files (created if absent).")],
+    sweep_json: Annotated[list[Path] | None, typer.Option("--sweep", help="Sweep JSON files of `experiment "
+                                                                          "sweep` to plot (repeatable).")] = None,
+    k: KOpt = 33,
+    animation_s: Annotated[float, typer.Option("--animation-s", min=0.0, help="Length of the held-out animation "
+                                                                               "in seconds (0: none).")] = 3.0,
+) -> None:
+    """Figures of docs/reconstruct.md: juxtaposed stick figures (fig. 5.9) of one held-out frame per task family
+    (metres, pelvis at the origin, Z up), a short animation, and the sweep bar charts (cm, degrees)."""
+    from inertia.body.plot import animate, save_figure
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.experiments import held_out_poses
+    from inertia.reconstruct.plots import plot_juxtaposed, plot_sweep
+    from inertia.reconstruct.results import StudyResult
+
+    out.mkdir(parents=True, exist_ok=True)
+    database = ShapeDatabase.load(db)
+    families = sorted({r["family"] for r in database.recordings})
+    truth, est, titles = [], [], []
+    for fam in families:
+        rec_i = next(i for i, r in enumerate(database.recordings) if r["family"] == fam)
+        n = database.recordings[rec_i]["n_frames"]
+        t, e = held_out_poses(database, rec_i, [n // 2], k=k)
+        truth.append(t[0])
+        est.append(e[0])
+        titles.append(f"{database.recordings[rec_i]['task']} ({fam})")
+    import numpy as np
+
+    fig = plot_juxtaposed(database.skeleton, np.stack(truth), np.stack(est), titles)
+    say(str(save_figure(fig, out / "reconstruct_poses.png", dpi=60)))
+    if animation_s > 0:
+        rec_i = next(i for i, r in enumerate(database.recordings) if r["task"] == "walk-turn-left") \
+            if any(r["task"] == "walk-turn-left" for r in database.recordings) else 0
+        rate = float(database.recordings[rec_i]["rate"])
+        n = min(int(animation_s * rate), database.recordings[rec_i]["n_frames"])
+        t, e = held_out_poses(database, rec_i, np.arange(n), k=k)
+        with counted("animation") as progress:
+            say(str(animate(database.skeleton, t, out / "reconstruct_walk.gif", rate=rate, estimate=e, stride=3,
+                            dpi=40, progress=progress)))
+    for p in sweep_json or []:
+        import json as _json
+
+        data = _json.loads(p.read_text())
+        pts = [StudyResult.from_dict(d) for d in data["points"]]
+        horizontal = data["over"] == "sensors"
+        fig = plot_sweep(pts, xlabel={"k": "k", "features": "features", "sensors": "sensor set"}[data["over"]],
+                         horizontal=horizontal)
+        say(str(save_figure(fig, out / f"reconstruct_sweep_{data['over']}.png", dpi=70)))

@@ -24,7 +24,7 @@ from inertia.reconstruct.evaluate import evaluate_rows
 from inertia.reconstruct.features import check_features, sensor_configurations
 from inertia.reconstruct.results import METRIC_KEYS, FoldResult, StudyResult
 
-__all__ = ["K_VALUES", "family_folds", "loto", "sweep"]
+__all__ = ["FEATURE_SETS", "K_VALUES", "family_folds", "held_out_poses", "loto", "sweep"]
 
 K_VALUES = (1, 3, 5, 9, 17, 33, 65)
 """The ``k`` of ch. 5.6.1."""
@@ -121,3 +121,20 @@ def sweep(db: ShapeDatabase, over: str, *, k: int = 33, sensors: Sequence[str] |
                         **kw, **kwargs))
     return out
 
+
+
+def held_out_poses(db: ShapeDatabase, recording: int, frames: Sequence[int] | np.ndarray, *, k: int = 33,
+                   sensors: Sequence[str] | str | None = None,
+                   gamma: Mapping[str, float] | Sequence[str] | str | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """True and reconstructed positions ``(n, S, 3)`` (m, pelvis at the origin, world axes) of ``frames`` of one
+    recording, reconstructed against the database without the recording's whole task family (as in :func:`loto`)."""
+    from inertia.body import pose_positions
+    from inertia.reconstruct._runtime import Reconstructor
+
+    fam = db.recordings[recording]["family"]
+    same = [i for i, r in enumerate(db.recordings) if r["family"] == fam]
+    rows = db.rows_of([recording])[np.asarray(frames, dtype=np.int64)]
+    rec = Reconstructor(db.without(same), k=k, sensors=sensors, gamma=gamma).reconstruct(db.features(rows, sensors))
+    skel = db.skeleton_of(recording)
+    return db.world_positions(rows), pose_positions(skel, rec.orientations, db.reference)

@@ -1,0 +1,45 @@
+"""The runtime on real Bandai-Namco motions: the production path equals the reference on a fixed sample of queries
+(held-out family), and the database records its files and takes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inertia.reconstruct import Reconstructor
+from inertia.reconstruct.database import build_database
+from inertia.reconstruct.experiments import family_folds
+from inertia.reconstruct.protocols import find_motion_files, read_motions
+from tests.conftest import dataset_dir
+from tests.reconstruct.reference import reconstruct_one
+
+pytestmark = pytest.mark.realdata
+
+
+@pytest.fixture(scope="module")
+def small_bandai():
+    root = dataset_dir("bandai-namco-motion")
+    files = find_motion_files([root])
+    pick = [f for f in files if "_normal_" in f.name and f.name.startswith("dataset-1_")]
+    pick = [f for f in pick if any(f"_{t}_" in f.name for t in ("walk", "run", "bye", "punch", "raise-up-both-hands"))]
+    assert len(pick) >= 5, pick
+    return build_database(read_motions(pick[:6]))
+
+
+def test_production_equals_reference_on_bandai_queries(small_bandai):
+    db = small_bandai
+    folds = dict(family_folds(db))
+    assert "walking" in folds and all(db.recordings[i]["file"] for i in folds["walking"])
+    recs = folds["walking"]
+    train = db.without(recs)
+    rows = db.rows_of(recs[:1])[[10, 70]]
+    f = db.features(rows)
+    rec = Reconstructor(train, k=33).reconstruct(f)
+    for t in range(len(rows)):
+        q, order, w = reconstruct_one(train, f.sensors, f.orientations[t], f.ranges[t], f.heights[t], 33,
+                                      {"ro": 1.0, "rr": 1.0, "rh": 1.0})
+        assert rec.neighbours[t].tolist() == order
+        np.testing.assert_allclose(rec.weights[t], w, atol=1e-9)
+        sign = np.sign(np.sum(q * rec.orientations[t], axis=1))[:, None]
+        np.testing.assert_allclose(rec.orientations[t] * sign, q, atol=1e-6)
+    assert {r["take"] for r in db.recordings} and len(db.skeletons) >= 1
