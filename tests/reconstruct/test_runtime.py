@@ -86,6 +86,10 @@ def test_bad_settings_are_refused_by_name(db):
     no_ranges = type(f)(f.sensors, f.orientations, None, f.heights)
     with pytest.raises(ValidationError, match="ranges"):
         Reconstructor(db).reconstruct(no_ranges)
+    q = f.orientations.copy()
+    q[2, 1] = np.nan
+    with pytest.raises(ValidationError, match="frame 2"):
+        Reconstructor(db).reconstruct(type(f)(f.sensors, q, f.ranges, f.heights))
 
 
 def test_the_search_is_replaceable(db):

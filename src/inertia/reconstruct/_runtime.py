@@ -115,6 +115,11 @@ class Reconstructor:
             if self.gamma[name] > 0 and not f.has(name):
                 raise ValidationError(f"gamma^{name.upper()} > 0 but the features have no "
                                       f"{'ranges' if name == 'rr' else 'heights'}: measure them or drop {name!r}")
+        used = [f.orientations] + [v for name, v in (("rr", f.ranges), ("rh", f.heights)) if self.gamma[name] > 0]
+        bad = ~np.all([np.isfinite(v.reshape(f.n_frames, -1)).all(axis=1) for v in used], axis=0)
+        if bad.any():
+            raise ValidationError(f"{int(bad.sum())} frame(s) have missing (NaN) features, the first at frame "
+                                  f"{int(np.flatnonzero(bad)[0])}: cut them or fill them first")
         n = f.n_frames
         s = self.database.skeleton.n_segments
         k = min(self.k, self.database.n_rows)
