@@ -138,3 +138,18 @@ def test_figures_are_written(tmp_path, capsys):
     assert code == 0, err
     for name in ("reconstruct_poses.png", "reconstruct_walk.gif", "reconstruct_sweep_k.png"):
         assert (tmp_path / "img" / name).stat().st_size > 1000, out
+
+
+def test_build_db_extend_reads_only_new_files(bvh_dir, tmp_path, capsys):
+    files = sorted((bvh_dir / "part" / "data").glob("*.bvh"))
+    db_path = tmp_path / "db.npz"
+    code, _, err = run_main(capsys, "reconstruct", "build-db", str(files[0]), str(files[1]), "--out", str(db_path))
+    assert code == 0, err
+    first = ShapeDatabase.load(db_path)
+    code, out, err = run_main(capsys, "reconstruct", "build-db", str(bvh_dir / "part"), "--out", str(db_path),
+                              "--extend")
+    assert code == 0, err
+    assert "4 read now" in out
+    grown = ShapeDatabase.load(db_path)
+    assert grown.n_rows == 6 * 24 and len(grown.recordings) == 6
+    np.testing.assert_array_equal(grown.shapes[: first.n_rows], first.shapes)
