@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import combinations
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -74,7 +75,7 @@ def _body_rows(motion: Motion, reference: int, placements: Sequence[Placement]) 
         sens.append(sensor_pose(pos_world[:, i], q[:, i], p.offset)[0])
     sens_w = np.stack(sens, axis=1)
     sens_p = rot.rotate_inverse(q_ref[:, None, :], sens_w)
-    pairs = [(a, b) for a, b in sensor_pairs(range(len(placements)))]  # type: ignore[arg-type]
+    pairs = list(combinations(range(len(placements)), 2))  # eq. 5.17's pairs, SENSORS order
     ranges = np.stack([np.linalg.norm(sens_p[:, a] - sens_p[:, b], axis=1) for a, b in pairs], axis=1)
     return {"absolute": q_ref, "shapes": ps.shape[ok], "positions": pos, "sensor_positions": sens_p,
             "ranges": ranges, "frame": np.flatnonzero(ok).astype(np.int32)}
