@@ -42,6 +42,8 @@ NOT_RESULTS = {
     "inertia.activity.features.FeatureTable": "per-sample features rebuilt from the recordings (large arrays)",
     "inertia.activity.features.NodeFeatures": "a node's feature configuration; persisted inside ActivityModel's JSON",
     "inertia.activity.protocols.data.LabelledRecording": "a dataset's recording as loaded, rebuilt from the files",
+    "inertia.reconstruct.database.ShapeDatabase": "an array container (~100 MB) with its own versioned npz format "
+                                                  "(ShapeDatabase.save/load)",
 }
 # owned by the evaluation slice, which adopts ResultMixin when the benchmark moves to inertia.evaluation
 NOT_YET: set[str] = set()
@@ -149,6 +151,8 @@ def _factories() -> dict[str, Any]:
                                                                         (0.1, 0.0, 0.0), None),
         "inertia.sensors.noise.ImuNoise": lambda c: c("x", ChannelNoise(0.01, (0.1, 0.0, -0.1)), ChannelNoise(),
                                                       ChannelNoise(bandwidth=20.0), ChannelNoise(), 1e-4, "test"),
+        "inertia.reconstruct.features.Features": lambda c: c(("pelvis", "ankle_left"), np.stack([Q[[0, 2]]] * 2, 1),
+                                                             np.array([[0.5], [np.nan]]), None),
         "inertia.sensors.synthesize.VirtualSignals": lambda c: c(np.arange(2.0), np.arange(2.0), Q[:2], F, None,
                                                                  F, None, np.array([1.0, np.nan])),
     }

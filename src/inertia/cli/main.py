@@ -52,6 +52,8 @@ GROUPS: list[tuple[str, str, str]] = [
      "ground truth."),
     ("posture", "posture",
      "Arm posture recognition (thesis ch. 2): simulate, train, run, evaluate; UJIIndoorLoc fingerprints."),
+    ("reconstruct", "reconstruct", "Motion reconstruction from 5 sensors by nearest-neighbour search (thesis ch. 5): "
+                                   "database, run, evaluate."),
 ]
 
 
