@@ -168,7 +168,7 @@ def _verdicts(report: str) -> dict[str, str]:
     for c in _contracts():
         line = next(ln for ln in report.splitlines()
                     if ln.startswith(c["name"] + " ") and ("KEPT" in ln or "BROKEN" in ln))
-        out[c["type"]] = "KEPT" if "KEPT" in line else "BROKEN"
+        out[c["name"]] = "KEPT" if "KEPT" in line else "BROKEN"
     return out
 
 
@@ -196,6 +196,8 @@ def _synthetic_package(root: Path, files: dict[str, str]) -> None:
         (pkg.parent / rel).write_text(src)
     modules = {m for src in files.values() for m in re.findall(r"inertia(?:\.\w+)+", src)}
     modules |= {f.removesuffix(".py").replace("/", ".") for f in files}
+    # the contracts name the four applications: they exist in every synthetic package, empty unless a case fills them
+    modules |= {f"inertia.{app}.protocols" for app in ("activity", "legagility", "posture", "reconstruct")}
     for module in modules:  # every package on the way (a package unless a module file of that name exists)
         parts = module.split(".")
         for k in range(2, len(parts) + 1):
@@ -207,14 +209,15 @@ def _synthetic_package(root: Path, files: dict[str, str]) -> None:
     lines = ['[tool.importlinter]', 'root_package = "inertia"']
     for c in _contracts():
         lines.append("[[tool.importlinter.contracts]]")
-        lines += [f"{k} = {json.dumps(v)}" for k, v in c.items() if k != "ignore_imports"]
+        lines += [f"{k} = {json.dumps(v)}" for k, v in c.items()]
     (root / "pyproject.toml").write_text("\n".join(lines) + "\n")
 
 
 # (broken contract, files of the synthetic package, the imports the report must name), each class with several
 # instances: at module level, inside a function, under TYPE_CHECKING, across floors and inside one package
 VIOLATIONS = {
-    "an import runs up a floor": ("layers", {
+    # an application importing another breaks both the floors and the applications' independence
+    "an import runs up a floor": (("floors", "the four applications"), {
         "inertia/core/stream.py": "from inertia.io.broad import read_broad_trial\n",
         "inertia/io/bvh.py": "def read():\n    from inertia.body.motion import Motion\n",
         "inertia/sensors/imu.py":
@@ -225,14 +228,19 @@ VIOLATIONS = {
     }, ["inertia.core.stream -> inertia.io.broad", "inertia.io.bvh -> inertia.body.motion",
         "inertia.sensors.imu -> inertia.datasets.home", "inertia.interop.gaitmap -> inertia.io.open",
         "inertia.orientation.api -> inertia.cli.main", "inertia.activity.features -> inertia.posture.angles"]),
-    "a circle between modules": ("acyclic_siblings", {
+    "a circle between modules": (("no circle",), {
         "inertia/core/stream.py": "def save():\n    from inertia.core.npz import save\n",
         "inertia/core/npz.py": "from inertia.core.stream import SensorStream\n",
         "inertia/body/motion.py": "from inertia.body.bvh_motion import read\n",
         "inertia/body/bvh_motion.py":
             "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from inertia.body.motion import Motion\n",
     }, ["No cycles are allowed in inertia.core.", "No cycles are allowed in inertia.body."]),
-    "orientation loads a file": ("forbidden", {
+    "an application module other than its protocols loads datasets": (("inside an application",), {
+        "inertia/activity/model.py": "from inertia.datasets.loaders import items\n",
+        "inertia/reconstruct/runtime.py": "def load():\n    import inertia.datasets.bandai\n",
+        "inertia/posture/protocols/uji.py": "from inertia.datasets.loaders import items\n",  # allowed: not named
+    }, ["inertia.activity.model -> inertia.datasets.loaders", "inertia.reconstruct.runtime -> inertia.datasets.bandai"]),
+    "orientation loads a file": (("an algorithm package",), {
         "inertia/orientation/api.py": "from inertia.io.open import open_recording\n",
         "inertia/orientation/methods/vqf.py": "def batch():\n    import inertia.io.broad\n",
         "inertia/orientation/benchmark.py": "def run():\n    from inertia.datasets.loaders import items\n",
@@ -243,13 +251,13 @@ VIOLATIONS = {
 
 @pytest.mark.parametrize("case", sorted(VIOLATIONS))
 def test_the_import_contracts_catch_each_class(case, tmp_path):
-    contract, files, named = VIOLATIONS[case]
+    broken, files, named = VIOLATIONS[case]
     _synthetic_package(tmp_path, files)
     rc, report = _lint_imports(tmp_path, tmp_path)
     assert rc == 1, report
     verdicts = _verdicts(report)
-    assert verdicts.pop(contract) == "BROKEN", report
-    assert set(verdicts.values()) == {"KEPT"}, report  # each class breaks its own contract only
+    # each class breaks its own contract(s) only
+    assert {n for n, v in verdicts.items() if v == "BROKEN"} == {n for n in verdicts if n.startswith(broken)}, report
     for text in named:
         assert text in report, f"{text!r} not in the report:\n{report}"
 
@@ -263,8 +271,9 @@ def test_the_import_contracts_allow_the_floors(tmp_path):
             "from inertia.body.bvh_motion import read\nfrom inertia.sensors.imu import acc\n",
         "inertia/evaluation/protocols.py":
             "from inertia.datasets.loaders import items\nfrom inertia.orientation.api import estimate\n",
-        "inertia/activity/protocols.py": "from inertia.evaluation.protocols import Protocol\n",
-        "inertia/cli/main.py": "def run():\n    from inertia.activity.protocols import run\n    import inertia.batch\n",
+        "inertia/activity/protocols/dsads.py":
+            "from inertia.evaluation.protocols import Protocol\nfrom inertia.datasets.loaders import items\n",
+        "inertia/cli/main.py": "def run():\n    from inertia.activity.protocols.dsads import run\n    import inertia.batch\n",
         "inertia/interop/gaitmap.py": "from inertia.core.stream import SensorStream\n",
     })
     rc, report = _lint_imports(tmp_path, tmp_path)
