@@ -239,7 +239,8 @@ VIOLATIONS = {
         "inertia/activity/model.py": "from inertia.datasets.loaders import items\n",
         "inertia/reconstruct/runtime.py": "def load():\n    import inertia.datasets.bandai\n",
         "inertia/posture/protocols/uji.py": "from inertia.datasets.loaders import items\n",  # allowed: not named
-    }, ["inertia.activity.model -> inertia.datasets.loaders", "inertia.reconstruct.runtime -> inertia.datasets.bandai"]),
+    }, ["inertia.activity.model -> inertia.datasets.loaders",
+        "inertia.reconstruct.runtime -> inertia.datasets.bandai"]),
     "orientation loads a file": (("an algorithm package",), {
         "inertia/orientation/api.py": "from inertia.io.open import open_recording\n",
         "inertia/orientation/methods/vqf.py": "def batch():\n    import inertia.io.broad\n",
@@ -273,7 +274,8 @@ def test_the_import_contracts_allow_the_floors(tmp_path):
             "from inertia.datasets.loaders import items\nfrom inertia.orientation.api import estimate\n",
         "inertia/activity/protocols/dsads.py":
             "from inertia.evaluation.protocols import Protocol\nfrom inertia.datasets.loaders import items\n",
-        "inertia/cli/main.py": "def run():\n    from inertia.activity.protocols.dsads import run\n    import inertia.batch\n",
+        "inertia/cli/main.py":
+            "def run():\n    from inertia.activity.protocols.dsads import run\n    import inertia.batch\n",
         "inertia/interop/gaitmap.py": "from inertia.core.stream import SensorStream\n",
     })
     rc, report = _lint_imports(tmp_path, tmp_path)
