@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from inertia.core import units
-from inertia.core.errors import UnitError
+from inertia.core.errors import UnitError, ValidationError
 
 
 def test_conversions():
@@ -31,3 +31,12 @@ def test_plausibility_catches_factor_errors(rng):
     with pytest.raises(UnitError, match="deg/s"):
         units.check_plausible(gyr_deg, "rad/s")
     units.check_plausible(gyr_deg, "deg/s")
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((4, 2)), np.zeros((2, 3, 1))])
+def test_as_vectors_names_the_input_and_the_layout(bad):
+    from inertia.core.units import as_vectors
+
+    with pytest.raises(ValidationError, match=r"thigh\.acc must be \(n, 3\) \(time first, x/y/z in m/s\^2\), got shape"):
+        as_vectors(bad, "thigh.acc", "m/s^2")
+    assert as_vectors([[1, 2, 3]], "x").dtype == np.float64

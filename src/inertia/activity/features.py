@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
 from inertia.core.errors import ValidationError
-from inertia.core.units import STANDARD_GRAVITY
+from inertia.core.units import STANDARD_GRAVITY, as_vectors
 
 __all__ = [
     "CUTOFF_HZ",
@@ -62,10 +62,7 @@ VERTICAL_SEGMENTS = ("torso", "back", "trunk", "chest", "pelvis", "waist", "hip"
 
 
 def _acc(acc: ArrayLike, name: str = "acc") -> NDArray[np.float64]:
-    a = np.asarray(acc, dtype=np.float64)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValidationError(f"{name} must be (n, 3) (time first, x/y/z in m/s^2), got shape {a.shape}")
-    return a
+    return as_vectors(acc, name, "m/s^2")
 
 
 def calibrate(acc: ArrayLike, offset: ArrayLike = 0.0, gain: ArrayLike = 1.0) -> NDArray[np.float64]:

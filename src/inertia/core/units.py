@@ -34,6 +34,7 @@ from inertia.core.masks import runs
 from inertia.core.results import ResultMixin
 
 __all__ = [
+    "as_vectors",
     "PHYSICAL_MAX",
     "RATE_RANGE_HZ",
     "SI_UNITS",
@@ -131,6 +132,15 @@ _ALIASES: dict[str, str] = {
 
 SI_UNITS = frozenset(si for si, _ in _FACTORS.values())
 """The units inertia uses at its boundaries (plus the declared ``a.u.``)."""
+
+
+def as_vectors(values: ArrayLike, name: str = "values", unit: str = "m/s^2") -> NDArray[np.float64]:
+    """``values`` as a float64 ``(n, 3)`` array (time first, x/y/z in ``unit``), or a :class:`ValidationError`
+    naming ``name``, the expected layout and the shape given."""
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValidationError(f"{name} must be (n, 3) (time first, x/y/z in {unit}), got shape {a.shape}")
+    return a
 
 
 def normalize_unit(unit: str) -> str:

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.signal import butter, sosfiltfilt
 
 from inertia.core.errors import ValidationError
+from inertia.core.units import as_vectors
 
 __all__ = ["G", "REPRESENTATIONS", "low_pass", "magnitude_gate", "pitch_from_acc", "rssi_representation"]
 
@@ -25,11 +26,8 @@ G = 9.80665
 REPRESENTATIONS = ("dbm", "positive", "powed")
 
 
-def _acc(acc: ArrayLike) -> NDArray[np.float64]:
-    a = np.asarray(acc, dtype=np.float64)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValidationError(f"acc must be (n, 3) specific force in m/s^2, got shape {a.shape}")
-    return a
+def _acc(acc: ArrayLike, name: str = "acc") -> NDArray[np.float64]:
+    return as_vectors(acc, name, "m/s^2")
 
 
 def pitch_from_acc(acc: ArrayLike, axis: int = 0, sign: float = 1.0) -> NDArray[np.float64]:
