@@ -37,6 +37,7 @@ def test_plausibility_catches_factor_errors(rng):
 def test_as_vectors_names_the_input_and_the_layout(bad):
     from inertia.core.units import as_vectors
 
-    with pytest.raises(ValidationError, match=r"thigh\.acc must be \(n, 3\) \(time first, x/y/z in m/s\^2\), got shape"):
+    expected = r"thigh\.acc must be \(n, 3\) \(time first, x/y/z in m/s\^2\), got shape"
+    with pytest.raises(ValidationError, match=expected):
         as_vectors(bad, "thigh.acc", "m/s^2")
     assert as_vectors([[1, 2, 3]], "x").dtype == np.float64
