@@ -78,6 +78,18 @@ def run_demo(out: str | Path) -> dict[str, Path]:
 
     # leg-agility flavour (thesis ch. 4.3.1): thigh inclination θ of the generated thigh swing, truth vs VQF
     outputs["thigh_theta_figure"] = _thigh_theta_figure(stream, out / "thigh_theta.png")
+
+    # leg agility (thesis ch. 4): a simulated PD session (UPDRS 1 preset, seed 1) analysed as a clinic would, with
+    # its variables, UPDRS estimate and the offline HTML report
+    from inertia.legagility import analyze_session, simulate_session
+    from inertia.legagility.report import write_report
+
+    session = simulate_session("pd-updrs1", 1)
+    result = analyze_session(session.left.stream(), session.right.stream())
+    outputs["legagility_json"] = out / "legagility_pd_updrs1.json"
+    write_text(outputs["legagility_json"], result.to_json())
+    outputs["legagility_report"] = write_report(out / "legagility_pd_updrs1.html", result,
+                                                getattr(result, "_kinematics", None))
     return outputs
 
 

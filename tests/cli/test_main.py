@@ -24,7 +24,7 @@ def test_demo_writes_outputs(tmp_path):
     assert r.exit_code == 0, r.stdout
     outputs = json.loads((out / "demo.json").read_text())
     expected = {"thigh_stream", "body_pose", "body_compare", "body_animation", "virtual_imu", "orientation_report",
-                "thigh_theta_figure"}
+                "thigh_theta_figure", "legagility_json", "legagility_report"}
     assert expected <= set(outputs)
     for name, p in outputs.items():
         path = out.joinpath(p)
@@ -36,6 +36,12 @@ def test_demo_writes_outputs(tmp_path):
     assert SensorStream.load(outputs["thigh_stream"]).n == 1000
     for figure in ("body_pose", "body_compare", "thigh_theta_figure"):
         assert Path(outputs[figure]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", figure
+    session = json.loads(Path(outputs["legagility_json"]).read_text())
+    assert len(session["left"]["repetitions"]) == len(session["right"]["repetitions"]) == 10
+    assert session["right"]["updrs"]["score"] in range(5) and "right_left_difference_pct" in session
+    html = Path(outputs["legagility_report"]).read_text()
+    # self-contained and offline: figures inline, no URL (":" is not in base64's alphabet)
+    assert html.startswith("<!DOCTYPE html>") and "data:image/png;base64," in html and "://" not in html
     assert not [p.name for p in out.iterdir() if p.name.endswith((".tmp", ".part"))]
 
 
