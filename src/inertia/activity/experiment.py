@@ -11,7 +11,7 @@ classifier's choice is nested; the baselines are reported on the same chosen nod
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -73,10 +73,11 @@ def configurations(nodes: Sequence[str], max_nodes: int | None = None) -> dict[s
     return out
 
 
-def _node_features(train: Sequence, nodes: Sequence[str]) -> list[NodeFeatures]:
+def _node_features(train: Sequence, nodes: Sequence[str],
+                   kinds_of: Mapping[str, tuple[str, ...]] | None = None) -> list[NodeFeatures]:
     out = []
     for n in nodes:
-        kinds = thesis_kinds(n)
+        kinds = kinds_of[n] if kinds_of is not None and n in kinds_of else thesis_kinds(n)
         stand = np.concatenate([r.acc[n][r.labels == "stand"] for r in train])
         axis = main_axis(stand) if stand.size else "x"
         out.append(NodeFeatures(n, kinds, axis))
@@ -113,7 +114,10 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
                    algorithms: Sequence[str] = ("threshold", *BASELINES), window_s: float = 1.0,
                    step_s: float = 0.5, train_step_s: float = 0.5, threshold_params: dict | None = None,
                    nested: bool = True,
-                   train_fraction: float = 0.5, progress: Callable[[int, int], None] | None = None) -> ExperimentResult:
+                   train_fraction: float = 0.5, progress: Callable[[int, int], None] | None = None,
+                   configs: Mapping[str, Sequence[str]] | None = None,
+                   kinds: Mapping[str, tuple[str, ...]] | None = None,
+                   folds: Sequence[tuple[str, Sequence, Sequence]] | None = None) -> ExperimentResult:
     """Run the configurations x algorithms experiment on labelled recordings (one per subject).
 
     Parameters
@@ -133,28 +137,49 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
         Extra parameters of :class:`ThresholdClassifier` (e.g. reduced grids).
     progress
         ``progress(done, total)`` after each outer fold.
+    configs
+        The node configurations to run, name -> nodes (default: every non-empty subset of ``nodes``).
+    kinds
+        Features per node (``{"n13": ("dev",)}``); nodes not given follow :func:`thesis_kinds`.
+    folds
+        Explicit outer folds ``(name, train recordings, test recordings)``, scored under ``name``; ``protocol`` is
+        then only the result's label. The nested choice runs over the training recordings (leave one out), and
+        the threshold classifier's separations are whole training recordings when there are at least 3.
     """
     say = progress or (lambda _d, _t: None)
-    if protocol not in ("loso", "within"):
+    if folds is None and protocol not in ("loso", "within"):
         raise ValidationError(f"protocol must be 'loso' or 'within', got {protocol!r}")
     recs = list(recordings)
+    if not recs and folds:
+        recs = list(folds[0][1]) + list(folds[0][2])
+    if not recs:
+        raise ValidationError("no recordings")
     nodes = list(nodes or recs[0].acc)
-    configs = configurations(nodes)
+    if configs is None:
+        configs = configurations(nodes)
+    else:
+        configs = {str(k): list(v) for k, v in configs.items()}
+        bad = sorted({n for v in configs.values() for n in v} - set(nodes))
+        if bad or not configs or not all(configs.values()):
+            raise ValidationError(f"configurations must be non-empty lists of the nodes {nodes}; unknown: {bad}")
     res = ExperimentResult(protocol, configs)
     params = dict(threshold_params or {})
     for a in algorithms:
         res.scores[a] = {c: {} for c in configs}
         res.scores_with_null[a] = {c: {} for c in configs}
-    if protocol == "loso":
+    if folds is not None:
+        named = [(str(nm), list(tr), list(te)) for nm, tr, te in folds]
+        if not named or not all(tr and te for _, tr, te in named):
+            raise ValidationError("every fold needs training and test recordings")
+    elif protocol == "loso":
         if len(recs) < 2:
             raise ValidationError("leave-one-subject-out needs recordings of at least 2 subjects")
-        folds = [([r for r in recs if r is not test], [test]) for test in recs]
+        named = [(test.subject, [r for r in recs if r is not test], [test]) for test in recs]
     else:
-        folds = [_within_split(r, train_fraction) for r in recs]
-    say(0, len(folds))
-    for k, (train, test) in enumerate(folds):
-        subj = test[0].subject
-        nf = _node_features(train, nodes)
+        named = [(r.subject, *_within_split(r, train_fraction)) for r in recs]
+    say(0, len(named))
+    for k, (subj, train, test) in enumerate(named):
+        nf = _node_features(train, nodes, kinds)
         res.notes.append(f"fold {subj}: main axes " + ", ".join(f"{f.node} {f.axis}" for f in nf if "p" in f.kinds))
         tr = FeatureTable.concat(_tables(train, nf, window_s))
         te = FeatureTable.concat(_tables(test, nf, window_s))
@@ -173,30 +198,39 @@ def run_experiment(recordings: Sequence, *, protocol: str = "loso", nodes: Seque
             for c, cn in configs.items():
                 if algo == "hgb" and len(cn) != len(nodes):
                     continue
-                est = baseline(algo).fit(_base_x(tr, cn, algo)[tr_idx], tr.labels[tr_idx])
-                preds[algo][c] = hold(est.predict(_base_x(te, cn, algo)[te_idx]), te_idx, te.n)
+                xtr = _base_x(tr, cn, algo)[tr_idx]
+                fin = np.isfinite(xtr).all(axis=1)  # a lost sample (NaN) at a window's centre: left out
+                est = baseline(algo).fit(xtr[fin], tr.labels[tr_idx][fin])
+                xte = _base_x(te, cn, algo)[te_idx]
+                ok = np.isfinite(xte).all(axis=1)
+                p = np.full(te_idx.size, "", dtype=f"<U{max(1, max(map(len, est.classes_)))}")
+                if ok.any():
+                    p[ok] = est.predict(xte[ok])  # windows centred on a lost sample are null
+                preds[algo][c] = hold(p, te_idx, te.n)
         for algo, byc in preds.items():
             for c, p in byc.items():  # hgb: the all-node configuration only
                 res.scores[algo][c][subj] = f1_weighted(te.labels, p)
                 res.scores_with_null[algo][c][subj] = f1_weighted(te.labels, p, with_null=True)
-        if nested and protocol == "loso" and "threshold" in algorithms and len(train) >= 2:
+        if nested and (protocol == "loso" or folds is not None) and "threshold" in algorithms and len(train) >= 2:
             inner = {c: [] for c in configs}
             for itest in train:
                 itrain = [r for r in train if r is not itest]
-                inf = _node_features(itrain, nodes)
+                inf = _node_features(itrain, nodes, kinds)
                 itr = FeatureTable.concat(_tables(itrain, inf, None))
                 ite = FeatureTable.concat(_tables([itest], inf, None))
                 for c, m in _fit_thresholds(itr, configs, params).items():
                     inner[c].append(f1_weighted(ite.labels, _predict_thr(m, ite)))
             for tag, limit in (("best", len(nodes)), ("best_max3", 3)):
                 cands = [c for c in configs if len(configs[c]) <= limit]
+                if not cands:
+                    continue
                 best = max(cands, key=lambda c: (np.mean(inner[c]), -len(configs[c])))
                 row: dict[str, str | float] = {"configuration": best, "inner_f1_weighted": float(np.mean(inner[best]))}
                 for algo in preds:
                     if subj in res.scores[algo][best]:
                         row[algo] = res.scores[algo][best][subj]
                 res.nested.setdefault(tag, {})[subj] = row
-        say(k + 1, len(folds))
+        say(k + 1, len(named))
     return res
 
 

@@ -132,8 +132,10 @@ def classify(model_path: Annotated[Path, typer.Option("--model", help="A model w
 
 
 @app.command()
-def evaluate(dataset: DatasetOpt,
-             protocol: Annotated[str, typer.Option("--protocol", help="within | loso")] = "loso",
+def evaluate(dataset: Annotated[str, typer.Option("--dataset", help="dsads | hapt | opportunity")],
+             protocol: Annotated[str | None, typer.Option(
+                 "--protocol", help="DSADS: within | loso (default loso); HAPT: loso; OPPORTUNITY: runs | loso "
+                                    "(default runs: train Drill+ADL1-3, test ADL4-5 per subject).")] = None,
              data_dir: DataDirOpt = None, subjects: SubjectsOpt = None,
              json_out: Annotated[Path | None, typer.Option("--json", help="Write every score as JSON.")] = None,
              algorithms: Annotated[list[str] | None, typer.Option(
@@ -142,14 +144,19 @@ def evaluate(dataset: DatasetOpt,
     """Run every algorithm and node configuration under a protocol; print the mean F1w per configuration.
 
     F1w is a fraction (0-1); window lengths and refinement lengths are in s, accelerometers in m/s^2.
+    OPPORTUNITY's irregular ~30 Hz runs are resampled to 30 Hz first; its configurations are the thesis's
+    numbers 1-31 (fig. 3.7) on the nodes of fig. 3.1.
     """
     from inertia.activity.protocols.dsads import run_dsads
     from inertia.activity.protocols.hapt import run_hapt
+    from inertia.activity.protocols.opportunity import run_opportunity
     from inertia.cli.console import check_output, counted, say
     from inertia.core.errors import ValidationError
 
     if json_out is not None:
         check_output(json_out, "--json", suffixes=(".json",))
+    if protocol is None:
+        protocol = "runs" if dataset == "opportunity" else "loso"
     with counted(f"{dataset} {protocol}") as progress:
         if dataset == "dsads":
             res = run_dsads(protocol, data_dir, subjects, algorithms=algorithms, progress=progress)
@@ -157,8 +164,10 @@ def evaluate(dataset: DatasetOpt,
             if protocol != "loso":
                 raise ValidationError("HAPT runs leave-one-user-out only: --protocol loso")
             res = run_hapt(data_dir, subjects, algorithms=algorithms, progress=progress)
+        elif dataset == "opportunity":
+            res = run_opportunity(protocol, data_dir, subjects, algorithms=algorithms, progress=progress)
         else:
-            raise ValidationError(f"--dataset must be dsads or hapt, got {dataset!r}")
+            raise ValidationError(f"--dataset must be dsads, hapt or opportunity, got {dataset!r}")
     for algo in res.scores:
         best = res.best(algo)
         say(f"{algo:10s} best configuration {best}: F1w {res.mean(algo, best):.3f}")
