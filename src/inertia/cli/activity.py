@@ -140,6 +140,9 @@ def evaluate(dataset: Annotated[str, typer.Option("--dataset", help="dsads | hap
              json_out: Annotated[Path | None, typer.Option("--json", help="Write every score as JSON.")] = None,
              algorithms: Annotated[list[str] | None, typer.Option(
                  "--algorithms", help="threshold, knn1, knn3, ncc, lda, qda, hgb (repeat; default all).")] = None,
+             peer: Annotated[str | None, typer.Option(
+                 "--peer", help="acti-motus: compare it with our classifiers on DSADS's torso and right leg, "
+                                "leave one subject out (needs the actimotus extra).")] = None,
              ) -> None:
     """Run every algorithm and node configuration under a protocol; print the mean F1w per configuration.
 
@@ -157,6 +160,9 @@ def evaluate(dataset: Annotated[str, typer.Option("--dataset", help="dsads | hap
         check_output(json_out, "--json", suffixes=(".json",))
     if protocol is None:
         protocol = "runs" if dataset == "opportunity" else "loso"
+    if peer is not None:
+        _evaluate_peer(peer, dataset, protocol, data_dir, subjects, algorithms, json_out)
+        return
     with counted(f"{dataset} {protocol}") as progress:
         if dataset == "dsads":
             res = run_dsads(protocol, data_dir, subjects, algorithms=algorithms, progress=progress)
@@ -174,5 +180,24 @@ def evaluate(dataset: Annotated[str, typer.Option("--dataset", help="dsads | hap
     for tag, rows in res.nested.items():
         say(f"nested {tag}: " + ", ".join(f"{s}: {r['configuration']} {r['threshold']:.3f}"
                                           for s, r in rows.items()))
+    if json_out is not None:
+        res.to_json(json_out)
+
+
+def _evaluate_peer(peer: str, dataset: str, protocol: str, data_dir: Path | None, subjects: list[str] | None,
+                   algorithms: list[str] | None, json_out: Path | None) -> None:
+    from inertia.activity.protocols.peer import run_acti_motus_dsads
+    from inertia.cli.console import counted, say
+    from inertia.core.errors import ValidationError
+
+    if peer != "acti-motus" or dataset != "dsads" or protocol != "loso":
+        raise ValidationError("--peer acti-motus runs on --dataset dsads --protocol loso only")
+    kw = {} if algorithms is None else {"algorithms": tuple(algorithms)}
+    with counted("acti-motus vs inertia, DSADS loso") as progress:
+        res = run_acti_motus_dsads(data_dir, subjects, progress=progress, **kw)
+    folds = list(next(iter(res.scores.values())))
+    say(f"F1w per fold ({', '.join(folds)}) and mean, units {' + '.join(res.units)}:")
+    for m, byf in res.scores.items():
+        say(f"{m:22s} " + " ".join(f"{byf[f]:.3f}" for f in folds) + f"  mean {res.mean(m):.3f}")
     if json_out is not None:
         res.to_json(json_out)
