@@ -293,3 +293,37 @@ def test_fixture_layout_matches_the_real_column_names(tmp_path):
     assert a.names == b.names
     assert [(c.channel, c.component, c.unit, c.factor) for c in a] == [(c.channel, c.component, c.unit, c.factor)
                                                                        for c in b]
+
+
+def test_docs_tables_match_the_code():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "activity.md").read_text()
+    configs = text.split("### Fig. 3.7's configurations", 1)[1]
+    rows = {}
+    for line in configs.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0].isdigit() and int(cells[0]) <= 31:
+            rows[int(cells[0])] = (tuple(int(v) for v in cells[1].split(", ")), cells[2].split(", "))
+    cfg = threshold_configurations()
+    assert rows == {k: (c.nodes, c.threshold_features) for k, c in cfg.items()}
+    nodes = text.split("### Fig. 3.1's nodes", 1)[1].split("###", 1)[0]
+    found = {}
+    for line in nodes.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[0].isdigit():
+            found[int(cells[0])] = (cells[1].strip("`"), cells[3])
+    assert found == {n.number: (n.channel, n.certainty) for n in NODES.values()}
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_runs_protocol_on_real_files():
+    root = dataset_dir("opportunity")
+    if not any(root.rglob("S*-ADL*.dat")):
+        pytest.skip(f"no OPPORTUNITY .dat files under {root}: the data home holds only the metadata")
+    from inertia.activity.protocols.opportunity import run_opportunity
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        res = run_opportunity("runs", root, configurations=[22], algorithms=["threshold"])
+    # the thesis reports F1w about 0.85 for configuration 22 (mean over 4 subjects)
+    assert res.mean("threshold", "22") > 0.6, res.scores

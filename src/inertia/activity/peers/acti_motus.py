@@ -63,7 +63,7 @@ def _axes(upright: ArrayLike, other: ArrayLike, z_sign: float, what: str) -> NDA
     x = _signed_axis(up)
     z = z_sign * _signed_axis(ot, exclude=int(np.flatnonzero(x)[0]))
     y = np.cross(z, x)
-    return np.vstack([x, y, z])
+    return np.vstack([x, y, z]) + 0.0  # no -0.0 in the JSON
 
 
 def thigh_axes(stand: ArrayLike, sit: ArrayLike) -> NDArray[np.float64]:
