@@ -250,6 +250,17 @@ def test_runs_protocol_scores_every_subject(opp_dir):
     assert "resampled" in res.notes[0]
 
 
+def test_loso_protocol_joins_each_subjects_runs(opp_dir):
+    from inertia.activity.protocols.opportunity import run_opportunity
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        res = run_opportunity("loso", opp_dir, threshold_params=FAST, algorithms=["threshold"], configurations=[22])
+    assert res.protocol == "loso" and set(res.scores["threshold"]["22"]) == {"1", "2"}
+    assert res.mean("threshold", "22") > 0.8, res.scores
+    assert "leave one subject out" in res.notes[0]
+
+
 def test_bad_requests(opp_dir, tmp_path):
     from inertia.activity.protocols.opportunity import run_opportunity
 
