@@ -42,6 +42,10 @@ NOT_RESULTS = {
     "inertia.activity.features.FeatureTable": "per-sample features rebuilt from the recordings (large arrays)",
     "inertia.activity.features.NodeFeatures": "a node's feature configuration; persisted inside ActivityModel's JSON",
     "inertia.activity.protocols.data.LabelledRecording": "a dataset's recording as loaded, rebuilt from the files",
+    "inertia.activity.streaming.ClassifiedRecording": "a classification's parts (track, non-wear, notes); persisted "
+                                                      "as its labels CSV and summary JSON",
+    "inertia.activity.streaming.CohortOutput": "one recording's batch output: writes its labels CSV and summary JSON",
+    "inertia.activity.streaming.ClassifyPipeline": "a configured pipeline; the batch run records its fingerprint",
     "inertia.reconstruct.database.ShapeDatabase": "an array container (~100 MB) with its own versioned npz format "
                                                   "(ShapeDatabase.save/load)",
 }

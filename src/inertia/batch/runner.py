@@ -42,7 +42,7 @@ LOCAL_CLUSTER_OPTIONS: dict[str, Any] = {
 }
 """How :func:`run_batch` starts its ``LocalCluster`` (the benchmark and the tests start theirs alike)."""
 SCHEDULER_TIMEOUT_S = 20  # how long to try to reach a scheduler address before giving up
-_SUFFIX_RE = re.compile(r"^\.[A-Za-z0-9]+$")
+_SUFFIX_RE = re.compile(r"^(\.[A-Za-z0-9]+)+$")  # ".npz", or a compound suffix such as ".summary.json"
 
 
 def dask_available() -> bool:

@@ -87,48 +87,100 @@ def test(model_path: Annotated[Path, typer.Option("--model", help="A model writt
 
 @app.command()
 def classify(model_path: Annotated[Path, typer.Option("--model", help="A model written by train.")],
-             file: Annotated[Path, typer.Argument(help="A recording any inertia reader opens.")],
-             out: Annotated[Path, typer.Option("--out", help="Labels: a CSV of time_s,label.")],
+             inputs: Annotated[list[Path], typer.Argument(
+                 metavar="FILE_OR_DIR",
+                 help="Recordings any inertia reader opens, or folders: walked for every file a reader knows "
+                      "(hidden files and the --out folder left out).")],
+             out: Annotated[Path, typer.Option(
+                 "--out", help="One input file: a CSV of time_s,label (one row per sample). Several inputs or a "
+                               "folder: the output folder (created if absent): <name>.labels.csv (start_s,end_s,"
+                               "label runs), <name>.summary.json per input, cohort_summary.csv and "
+                               "batch-manifest.json.")],
              nodes: Annotated[list[str] | None, typer.Option(
                  "--nodes", help="REC=MODEL: the recording's sensor REC is the model's node MODEL (repeat).")]
-             = None) -> None:
-    """Label every sample of a recording (null where no activity is detected).
+             = None,
+             summary: Annotated[Path | None, typer.Option(
+                 "--summary", help="One input file: also write its summary JSON (time in activity in s, bouts, "
+                                   "wear time, per day), as a batch writes per input.")] = None,
+             workers: Annotated[int | None, typer.Option(
+                 "--workers", min=1, help="Batch: worker processes of a local Dask cluster (default: the CPUs); 1 "
+                                          "runs the files one after another in this process.")] = None,
+             scheduler: Annotated[str | None, typer.Option(
+                 "--scheduler", help="Batch: address of a running Dask scheduler (tcp://HOST:8786).")] = None,
+             chunk_rows: Annotated[int, typer.Option(
+                 "--chunk-rows", min=1, help="Batch: rows per chunk when a Parquet recording is streamed (bounded "
+                                             "memory).")] = 1 << 20,
+             redo: Annotated[bool, typer.Option(
+                 "--redo", help="Batch: recompute inputs an earlier run finished (default: skip them).")] = False,
+             ) -> None:
+    """Label every sample of one recording, or classify many on the batch runner and summarise each.
 
-    The accelerometers must be in m/s^2 (or a unit convertible to it); the labels CSV has time_s (time in s from
-    the recording's clock) and label.
+    The accelerometers must be in m/s^2 (or a unit convertible to it). One file: the labels CSV has time_s (time
+    in s from the first sample) and label. A batch (several inputs or a folder, --out a folder) writes per
+    recording the label runs (start_s, end_s in s), a summary (time in activity in s, bouts, wear time in s, per
+    day) and cohort_summary.csv; Parquet recordings at the model's rate are streamed in chunks (bounded memory).
+    Exit code 1 if any input failed (after the others finished).
     """
     from inertia.activity.model import ActivityModel
-    from inertia.cli.console import check_output, err_line, say
-    from inertia.core.atomic import write_text
+    from inertia.activity.streaming import ClassifyPipeline, classify_memory, read_acc
+    from inertia.cli import _batch
+    from inertia.cli.console import check_output, console, err_console, err_line, say
     from inertia.core.errors import ValidationError
-    from inertia.io.open import open_recording
 
-    check_output(out, suffixes=(".csv",))
-    model = ActivityModel.load(model_path)
     mapping = {}
     for item in nodes or []:
         if "=" not in item:
             raise ValidationError(f"--nodes {item!r}: give REC=MODEL (a recording sensor = a model node)")
         k, v = item.split("=", 1)
         mapping[k] = v
-    acc, rate = {}, None
-    for stream in open_recording(file).values():
-        for name in stream.channel_names:
-            if stream.channel(name).kind != "acc":
-                continue
-            sensor = name.rsplit(".", 1)[0]
-            if stream.rate is None:
-                raise ValidationError(f"{file}: {name} is irregular; resample the recording first")
-            acc[mapping.get(sensor, sensor)] = stream.channel(name).to_si().data
-            rate = stream.rate
-    if rate is None:
-        raise ValidationError(f"{file}: no accelerometer channel found")
-    labels, notes = model.classify(acc, rate)
-    for n in notes:
-        err_line(f"note: {n}")
-    r = model.rate_hz
-    write_text(out, "time_s,label\n" + "".join(f"{i / r:.6f},{lab}\n" for i, lab in enumerate(labels)))
-    say(f"{labels.size} samples labelled -> {out}")
+    if _batch.is_single_file(inputs, out):
+        _batch.check_single_options(**{"--workers": workers, "--scheduler": scheduler, "--redo": redo})
+        check_output(out, suffixes=(".csv",))
+        if summary is not None:
+            check_output(summary, "--summary", suffixes=(".json",))
+        model = ActivityModel.load(model_path)
+        acc, rate, meta = read_acc(inputs[0], mapping)
+        rec = classify_memory(model, acc, rate, meta)
+        for n in rec.notes:
+            err_line(f"note: {n}")
+        labels = rec.track.to_labels()
+        r = model.rate_hz
+        from inertia.core.atomic import write_text
+
+        write_text(out, "time_s,label\n" + "".join(f"{i / r:.6f},{lab}\n" for i, lab in enumerate(labels)))
+        if summary is not None:
+            rec.summary(inputs[0].name)[0].to_json(summary)
+        say(f"{labels.size} samples labelled -> {out}" + (f"; summary -> {summary}" if summary else ""))
+        return
+    if summary is not None:
+        raise ValidationError("--summary applies to one input file; a batch writes <name>.summary.json per input")
+    _batch.check_batch_out(out, (".csv", ".json"))
+    from inertia.activity.cohort import write_cohort_csv
+    from inertia.activity.streaming import cohort_summaries
+    from inertia.batch import run_batch
+
+    pipeline = ClassifyPipeline(str(model_path), tuple(sorted(mapping.items())), chunk_rows)
+    backend = _batch.backend_for(workers, scheduler, lambda m: err_console.print(m, style="dim", markup=False))
+    result = _batch.run_with_progress(
+        lambda progress: run_batch(inputs, pipeline, out, suffix=".summary.json", resume=not redo,
+                                   progress=progress, **backend),
+        f"activity classify ({_batch.describe(backend)})", err_console)
+    ok = [o for o in result.outcomes if o.status != "failed"]
+    base = Path(result.base)
+    failed = {Path(o.input).relative_to(base).as_posix() if Path(o.input).is_relative_to(base) else o.input:
+              f"{o.error['type']}: {o.error['message']}" for o in result.failures}
+    sums = cohort_summaries(result.out_dir, [o.output for o in ok])
+    for s, o in zip(sums, ok, strict=True):
+        s.name = Path(o.output).relative_to(result.out_dir).as_posix()[: -len(".summary.json")]
+    table = write_cohort_csv(Path(result.out_dir) / "cohort_summary.csv", sums, failed)
+    for t in _batch.summary_tables(result):
+        console.print(t)
+    say(f"{len(ok)} recordings summarised in {table}; manifest {result.manifest}; wall time "
+        f"{result.wall_time_s:.1f} s")
+    if result.n_failed:
+        err_console.print(f"error: {result.n_failed} of {len(result.outcomes)} inputs failed (listed above, in "
+                          f"{table} and in {result.manifest})", markup=False, highlight=False)
+        raise typer.Exit(code=1)
 
 
 @app.command()
