@@ -121,10 +121,12 @@ def free_living(duration_s: float, rate_hz: float = 50.0, seed: int = 0, nodes: 
 
 
 def write_free_living(path: str | PathLike[str], duration_s: float, rate_hz: float = 50.0, seed: int = 0,
-                      nodes: Sequence[str] = NODES, start_time: str | None = START_TIME) -> Path:
+                      nodes: Sequence[str] = NODES, start_time: str | None = START_TIME,
+                      start_hour: float = 8.0) -> Path:
     """Write the recording as a Parquet stream file hour by hour (bounded memory; ``<node>.acc`` in m/s^2).
 
-    The stream's ``metadata["start_time"]`` is ``start_time`` (ISO 8601), omitted when None.
+    The stream's ``metadata["start_time"]`` is ``start_time`` (ISO 8601), omitted when None; ``start_hour`` is the
+    hour of day of the first sample for the schedule (say the same as ``start_time``).
     """
     from inertia.core.chunks import ChunkWriter
 
@@ -134,6 +136,6 @@ def write_free_living(path: str | PathLike[str], duration_s: float, rate_hz: flo
         del meta["start_time"]
     chans = {f"{nd}.acc": {"unit": "m/s^2", "kind": "acc"} for nd in nodes}
     with ChunkWriter(path, n, rate_hz, chans, meta) as w:
-        for t, acc, _ in iter_free_living(duration_s, rate_hz, seed, nodes):
+        for t, acc, _ in iter_free_living(duration_s, rate_hz, seed, nodes, start_hour):
             w.write(t, {f"{nd}.acc": a for nd, a in acc.items()})
     return Path(path)

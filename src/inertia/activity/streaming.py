@@ -424,6 +424,12 @@ class ClassifyPipeline:
         if isinstance(self.chunk_rows, bool) or not isinstance(self.chunk_rows, int) or self.chunk_rows < 1:
             raise ValidationError(f"chunk_rows must be a whole number >= 1, got {self.chunk_rows!r}")
 
+    def get_params(self) -> dict[str, Any]:
+        """What a batch's completion record compares: the model (path and SHA-256) and the node names; not
+        ``chunk_rows``, which changes memory, not results."""
+        return {"model_path": self.model_path, "model_sha256": self.model_sha256, "nodes": [list(p) for p in
+                                                                                            self.nodes]}
+
     def __call__(self, path: str | PathLike[str]) -> CohortOutput:
         """Classify and summarise the recording at ``path``."""
         model = ActivityModel.load(self.model_path)
