@@ -8,6 +8,17 @@ online phase (blocks of 10 000 samples, same labels as sample by sample: tests/a
 each baseline's predict on window-mean rows.
 
     INERTIA_DATA=/work/data-home PYTHONPATH=src python benchmarks/activity.py --json .out/bench.json
+
+``--case week`` (no dataset needed): a week of 3-node 50 Hz simulated free-living data (30 240 000 samples per
+node, 90.7 M in all; :mod:`inertia.activity.simulate`, seed 2026) written to a Parquet file (``--week-file``,
+generated when absent, never committed), classified from the file in chunks (:func:`inertia.activity.streaming.
+classify_file`), against its plain baseline, the in-memory path (the file read whole, ``ActivityModel.classify``),
+on the first day (what fits comfortably in memory), with the streamed path on that same day (labels compared).
+Each measured run is a fresh process: ``peak_rss_mb`` is its peak resident memory (``ru_maxrss``), reading
+included. The model is trained on simulated recordings (3 x 45 min, 50 Hz, small refinement grids).
+
+    PYTHONPATH=src nice -n 5 python benchmarks/activity.py --case week --week-file .out/week.parquet \
+        --json .out/bench_week.json
 """
 
 from __future__ import annotations
@@ -99,11 +110,147 @@ def complexity(seed: int = 0) -> list[dict]:
     return rows
 
 
+WEEK_S = 7 * 86400
+WEEK_RATE = 50.0
+WEEK_SEED = 2026
+
+
+def _week_model(path: str) -> tuple[str, float | None]:
+    """The 50 Hz model of the week case (trained once, then read from ``path``)."""
+    from pathlib import Path
+
+    from inertia.activity.model import train_model
+    from inertia.activity.simulate import free_living
+
+    if Path(path).is_file():
+        return path, None
+    t0 = time.perf_counter()
+    recs = [free_living(2700, WEEK_RATE, seed=s, subject=f"s{s}", start_hour=22.5) for s in (1, 2, 3)]
+    small = {"r_grid": (95, 99, 100), "l1_grid_s": (0, 1, 2), "l2_grid_s": (0, 2, 4), "l3_grid_s": (0, 2, 4)}
+    train_model(recs, dataset="simulated", params=small).save(path)
+    return path, time.perf_counter() - t0
+
+
+def _peak_rss_mb() -> float:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _run_streamed(model_path: str, path: str, chunk_rows: int, n_rows: int | None) -> dict:
+    """In a fresh process: classify the file (or its first ``n_rows``) in chunks; time, peak RSS, the track."""
+    from inertia.activity.cohort import NonWear, RunLengths
+    from inertia.activity.model import ActivityModel
+    from inertia.activity.streaming import StreamingClassifier, classify_file
+    from inertia.core.chunks import iter_chunks
+
+    model = ActivityModel.load(model_path)
+    t0 = time.perf_counter()
+    if n_rows is None:
+        rec = classify_file(model, path, chunk_rows=chunk_rows)
+        seconds = time.perf_counter() - t0
+        summary = rec.summary("week")[0]
+        return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": rec.track.n,
+                "n_runs": len(rec.track.labels), "wear_time_s": summary.wear_time_s,
+                "time_in_activity_s": summary.time_in_activity_s, "n_days": len(summary.per_day)}
+    sc, nw, runs, seen = StreamingClassifier(model, WEEK_RATE), NonWear(WEEK_RATE), RunLengths(), 0
+    for _, data in iter_chunks(path, chunk_rows):
+        acc = {k.split(".")[0]: v for k, v in data.items()}
+        take = min(n_rows - seen, next(iter(acc.values())).shape[0])
+        acc = {k: v[:take] for k, v in acc.items()}
+        runs.update(sc.update(acc))
+        nw.update(acc)
+        seen += take
+        if seen >= n_rows:
+            break
+    runs.update(sc.finish())
+    nw.finish()
+    seconds = time.perf_counter() - t0
+    s, e, c = runs.runs()
+    return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(seen),
+            "track": (s.tolist(), e.tolist(), [([*sc.classes, "null"])[k] for k in c.tolist()])}
+
+
+def _run_memory(model_path: str, path: str, n_rows: int) -> dict:
+    """In a fresh process: the plain path: read the first ``n_rows`` whole, ``ActivityModel.classify``."""
+    from inertia.activity.cohort import LabelTrack, NonWear
+    from inertia.activity.model import ActivityModel
+    from inertia.core.chunks import iter_chunks
+
+    model = ActivityModel.load(model_path)
+    t0 = time.perf_counter()
+    parts: dict[str, list] = {}
+    seen = 0
+    for _, data in iter_chunks(path, n_rows):  # one chunk: the whole day
+        for k, v in data.items():
+            parts.setdefault(k.split(".")[0], []).append(v[: n_rows - seen])
+        seen += next(iter(data.values()))[: n_rows - seen].shape[0]
+        if seen >= n_rows:
+            break
+    acc = {k: np.concatenate(v) for k, v in parts.items()}
+    labels, _ = model.classify(acc, WEEK_RATE)
+    nw = NonWear(WEEK_RATE)
+    nw.update(acc)
+    nw.finish()
+    seconds = time.perf_counter() - t0
+    tr = LabelTrack.from_labels(labels, WEEK_RATE)
+    return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(labels.size),
+            "track": (tr.starts.tolist(), tr.ends.tolist(), tr.labels)}
+
+
+def week(args: argparse.Namespace) -> dict:
+    """The week-long case (see the module docstring)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from pathlib import Path
+
+    from inertia.activity.simulate import write_free_living
+
+    out: dict = {"data": f"simulated free living, 3 nodes, {WEEK_RATE:g} Hz, seed {WEEK_SEED}, {WEEK_S} s",
+                 "file": args.week_file, "chunk_rows": args.chunk_rows}
+    if not Path(args.week_file).is_file():
+        t0 = time.perf_counter()
+        write_free_living(args.week_file, WEEK_S, WEEK_RATE, seed=WEEK_SEED)
+        out["generate_s"] = time.perf_counter() - t0
+    out["file_mb"] = Path(args.week_file).stat().st_size / 1e6
+    model, train_s = _week_model(args.model)
+    out["model"], out["train_s"] = model, train_s
+    day = int(86400 * WEEK_RATE)
+
+    def fresh(fn, *a):
+        with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as ex:
+            return ex.submit(fn, *a).result()
+
+    base = fresh(_run_memory, model, args.week_file, day)
+    streamed_day = fresh(_run_streamed, model, args.week_file, args.chunk_rows, day)
+    out["identical_labels_first_day"] = base.pop("track") == streamed_day.pop("track")
+    out["in_memory_first_day"] = base
+    out["streamed_first_day"] = streamed_day
+    wk = fresh(_run_streamed, model, args.week_file, args.chunk_rows, None)
+    out["streamed_week"] = wk
+    out["streamed_week"]["n_samples_all_nodes"] = 3 * wk["n_samples_per_node"]
+    out["target_s"] = 60.0
+    out["target_met"] = wk["seconds"] < 60.0
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data-dir", default=None, help="the DSADS folder (default: $INERTIA_DATA/dsads)")
     ap.add_argument("--json", default=None, help="also write the JSON here")
+    ap.add_argument("--case", choices=("dsads", "week"), default="dsads", help="dsads (default) or week")
+    ap.add_argument("--week-file", default=".out/week.parquet", help="week case: the Parquet file (made if absent)")
+    ap.add_argument("--model", default=".out/week_model.json", help="week case: the 50 Hz model (made if absent)")
+    ap.add_argument("--chunk-rows", type=int, default=1 << 20, help="week case: rows per chunk")
     args = ap.parse_args()
+    if args.case == "week":
+        text = json.dumps(week(args), indent=2)
+        print(text)
+        if args.json:
+            from inertia.core.atomic import write_text
+
+            write_text(args.json, text + "\n")
+        return
     recs = load_dsads(args.data_dir, [1, 2, 3])
     nodes = [NodeFeatures(n, ("p", "dev"), main_axis(np.concatenate([r.acc[n][r.labels == "stand"] for r in recs])))
              for n in recs[0].acc]

@@ -184,6 +184,7 @@ def _kill_one_worker_when_output_appears(out: Path, pids: dict[str, int], killed
     return th
 
 
+@pytest.mark.slow  # a LocalCluster of 3 processes and 21 recordings: about 30 s of CPU
 def test_cohort_on_a_local_cluster_survives_a_killed_worker_and_a_corrupt_file(cohort, tmp_path, capsys):
     distributed = pytest.importorskip("distributed", reason="the batch extra (dask, distributed) is not installed")
     from inertia.batch.runner import LOCAL_CLUSTER_OPTIONS

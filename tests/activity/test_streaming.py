@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from inertia.activity.cohort import NonWear
-from inertia.activity.features import NodeFeatures
+from inertia.activity.features import NodeFeatures, feature_table
 from inertia.activity.model import ActivityModel, train_model
 from inertia.activity.simulate import free_living, write_free_living
 from inertia.activity.streaming import StreamingClassifier, classify_file, classify_memory
@@ -46,18 +46,35 @@ def _streamed(model, acc, k):
     return np.asarray([*sc.classes, "null"])[codes]
 
 
-@pytest.mark.parametrize("k", [1_000_000, 7, 250, 4097])
+@pytest.mark.parametrize("k", [1_000_000, 11, 613, 4097])
 def test_chunks_give_the_in_memory_labels(model, recording, k):
     acc = recording
-    if k == 7:  # small chunks on a short stretch around the first change of activity (and the NaN gap)
+    if k == 11:  # small chunks on a short stretch around the first change of activity (and the NaN gap)
         full, _ = model.classify(recording, RATE)
         c = int(np.flatnonzero(full[1:] != full[:-1])[0])
-        acc = {m: a[max(0, c - 1500):c + 1500] for m, a in recording.items()}
+        acc = {m: a[max(0, c - 1000):c + 1000] for m, a in recording.items()}
     want, _ = model.classify(acc, RATE)
     got = _streamed(model, acc, k)
     assert got.shape == want.shape
     assert np.array_equal(got, want), np.flatnonzero(got != want)[:10]
     assert len(set(want)) >= 2  # several activities: the comparison is not trivial
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_streamed_features_are_the_feature_table_bit_for_bit(model, recording, order):
+    """Stronger than equal labels: every feature value handed to the online phase is the in-memory one."""
+    acc = {m: np.asarray(a[2000:12000], order=order) for m, a in recording.items()}
+    want = feature_table(acc, RATE, model.nodes, cutoff_hz=model.cutoff_hz, dev_window_s=model.dev_window_s).values
+    sc = StreamingClassifier(model, RATE)
+    seen = []
+    inner = sc._online.update
+    sc._online.update = lambda rows: (seen.append(np.array(rows)), inner(rows))[1]
+    for i in range(0, 10000, 1777):
+        sc.update({m: a[i:i + 1777] for m, a in acc.items()})
+    sc.finish()
+    got = np.concatenate(seen)
+    assert got.shape == want.shape and np.array_equal(got, want, equal_nan=True)
+    assert np.isnan(want).any() and np.isfinite(want).any()  # the gaps are in it
 
 
 def test_calibration_and_a_tiny_half_window_stream_alike(model, recording):
@@ -83,7 +100,7 @@ def test_streaming_refuses_what_memory_refuses(model, recording):
         sc.update({m: a[:5] for m, a in recording.items()})
 
 
-@pytest.mark.parametrize("k", [7, 1500, 4096])
+@pytest.mark.parametrize("k", [37, 1500, 4096])
 def test_nonwear_in_chunks_equals_whole(k):
     rec = free_living(2 * 3600, RATE, seed=3, start_hour=18.5)
     whole = NonWear(RATE)

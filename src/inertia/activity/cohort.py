@@ -233,16 +233,22 @@ class NonWear:
 
     def _blocks(self, acc: Mapping[str, NDArray[np.float64]], n_blocks: int, partial: bool) -> NDArray[np.bool_]:
         still = np.ones(n_blocks, dtype=bool)
+        length = next(iter(acc.values())).shape[0] if partial else self.block
         for a in acc.values():
-            if partial:
-                b = a[None]
-            else:
-                b = a[: n_blocks * self.block].reshape(n_blocks, self.block, 3)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN block: no data, counted as still
-                sd = np.nanstd(b, axis=1)
-            quiet = np.where(np.isnan(sd), True, sd < self.std)
-            still &= quiet.sum(axis=1) >= 2
+            quiet = np.zeros(n_blocks, dtype=np.int64)
+            for j in range(3):  # per axis, a (blocks, samples) view: the same sums whatever the array's layout
+                c = a[: n_blocks * length, j].reshape(n_blocks, length)
+                s1 = c.sum(axis=1)
+                var = ((c * c).sum(axis=1) - s1 * s1 / length) / length  # |mean| ~ g >> sd: no cancellation
+                with np.errstate(invalid="ignore"):
+                    sd = np.sqrt(np.maximum(var, 0.0))
+                gaps = ~np.isfinite(s1)
+                if gaps.any():
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN block: no data, still
+                        sd[gaps] = np.nanstd(c[gaps], axis=1)
+                quiet += np.where(np.isnan(sd), True, sd < self.std)
+            still &= quiet >= 2
         return still
 
     def update(self, acc: Mapping[str, ArrayLike]) -> None:

@@ -21,7 +21,7 @@ whole by :func:`read_acc` and classified in memory. :class:`ClassifyPipeline` is
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -112,10 +112,14 @@ class StreamingClassifier:
 
     # ---- features --------------------------------------------------------------------------------------------
     def _lowpass(self, st: _Node, a: NDArray[np.float64]) -> NDArray[np.float64]:
-        out = np.full_like(a, np.nan)
         k = a.shape[0]
         runs = _valid_runs(_finite_rows(a))
         carried, st.zi = st.zi, None
+        if len(runs) == 1 and runs[0] == (0, k):  # no gap: one call, no NaN canvas
+            zi = carried if carried is not None else self._zi0[:, :, None] * a[0][None, None, :]
+            out, st.zi = signal.sosfilt(self._sos, a, axis=0, zi=zi)
+            return np.asarray(out)
+        out = np.full_like(a, np.nan)
         for b, e in runs:
             zi = carried if (b == 0 and carried is not None) else self._zi0[:, :, None] * a[b][None, None, :]
             out[b:e], zf = signal.sosfilt(self._sos, a[b:e], axis=0, zi=zi)
@@ -157,7 +161,7 @@ class StreamingClassifier:
             st.base = keep
 
     def _rows(self, upto: int, n: int) -> NDArray[np.float64]:
-        rows = np.empty((upto - self._done, self._n_features))
+        rows = np.empty((upto - self._done, self._n_features), order="F")  # filled column by column
         j = 0
         for nf in self.model.nodes:
             st = self._nodes[nf.node]
@@ -210,7 +214,8 @@ class StreamingClassifier:
             st = self._nodes[nf.node]
             identity = not any(nf.offset) and all(g == 1 for g in nf.gain)  # (a - 0) * 1 is a, bit for bit
             f = self._lowpass(st, a if identity else calibrate(a, nf.offset, nf.gain))
-            norm = np.linalg.norm(f, axis=1)
+            x, y, z = f[:, 0], f[:, 1], f[:, 2]
+            norm = np.sqrt(x * x + y * y + z * z)  # np.linalg.norm(f, axis=1)'s sum, in its order
             if "p" in nf.kinds:  # p_feature's arithmetic, on the norm computed once
                 ax, sign = _axis(nf.axis)
                 with np.errstate(invalid="ignore", divide="ignore"):
@@ -327,7 +332,6 @@ def classify_file(model: ActivityModel, path: str | PathLike[str], *, nodes: Map
         Called with ``(samples_done, samples_total)`` after each chunk of a streamed file.
     """
     from inertia.core import chunks
-    from inertia.core.channels import Channel
 
     p = Path(path)
     mapping = _sensor_map(nodes)
@@ -353,8 +357,8 @@ def classify_file(model: ActivityModel, path: str | PathLike[str], *, nodes: Map
     nw = NonWear(header.rate)
     runs = RunLengths()
     done = 0
-    for _, data in chunks.iter_chunks(p, chunk_rows, list(need.values())):
-        acc = {node: Channel(data[ch], acc_channels[ch].unit, kind="acc").to_si().data for node, ch in need.items()}
+    for _, data in _prefetched(chunks.iter_chunks(p, chunk_rows, list(need.values()))):
+        acc = {node: _si(data[ch], acc_channels[ch].unit) for node, ch in need.items()}
         runs.update(sc.update(acc))
         nw.update(acc)
         done += next(iter(acc.values())).shape[0]
@@ -366,6 +370,29 @@ def classify_file(model: ActivityModel, path: str | PathLike[str], *, nodes: Map
         notes.append(f"{sc.n_bad} samples with missing data (NaN) labelled null")
     return ClassifiedRecording(LabelTrack.from_codes(runs, sc.classes, model.rate_hz), nw.finish(),
                                _start(header.metadata), sc.classes, notes, nw)
+
+
+def _si(data: NDArray[np.float64], unit: str) -> NDArray[np.float64]:
+    """An accelerometer chunk in m/s^2 (converted once, at the boundary; no copy when it is in m/s^2 already)."""
+    from inertia.core.units import convert, normalize_unit
+
+    return data if normalize_unit(unit) == "m/s^2" else np.asarray(convert(data, unit, "m/s^2"))
+
+
+def _prefetched(items: Iterator[Any]) -> Iterator[Any]:
+    """``items``, the next one read in a thread while the current one is processed (Parquet decoding releases the
+    GIL): one chunk more in memory, the reading hidden behind the classification on a second core."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    end = object()
+    with ThreadPoolExecutor(1, thread_name_prefix="inertia-read") as ex:
+        fut = ex.submit(next, items, end)
+        while True:
+            item = fut.result()
+            if item is end:
+                return
+            fut = ex.submit(next, items, end)
+            yield item
 
 
 @dataclass

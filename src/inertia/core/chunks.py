@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from os import PathLike
 from pathlib import Path
 from types import TracebackType
@@ -61,6 +61,8 @@ def iter_chunks(path: str | PathLike[str], chunk_rows: int, channels: Sequence[s
                 ) -> Iterator[tuple[NDArray[np.float64], dict[str, NDArray[Any]]]]:
     """Yield ``(time, {channel: data})`` for consecutive chunks of at most ``chunk_rows`` rows.
 
+    A 2-D channel comes as a column-major ``(k, width)`` array (Parquet stores columns).
+
     Parameters
     ----------
     path
@@ -94,39 +96,85 @@ def iter_chunks(path: str | PathLike[str], chunk_rows: int, channels: Sequence[s
         wanted = ["time"] + [c for cs in cols.values() for c in cs]
         last = -np.inf
         seen = 0
-        try:
-            batches = pf.iter_batches(batch_size=int(chunk_rows), columns=wanted)
-            for batch in batches:
-                arrays = {}
-                for col in wanted:
-                    column = batch.column(col)
-                    if column.null_count:
-                        raise FileFormatError(p, f"{column.null_count} null values (inertia writes missing samples "
-                                                 "as NaN)", field=col)
-                    arrays[col] = column.to_numpy(zero_copy_only=False)
-                t = np.asarray(arrays["time"], dtype=np.float64)
-                npz.check_time(p, t, None)
-                if t.size and not t[0] > last:
-                    raise FileFormatError(p, f"time must be strictly increasing; sample {seen} ({t[0]!r}) follows "
-                                             f"{last!r}", field="time")
-                last = t[-1] if t.size else last
-                seen += t.size
-                out = {}
-                for nm, cs in cols.items():
-                    spec = header.channels[nm]
-                    if len(spec.shape) == 1:
-                        out[nm] = np.asarray(arrays[cs[0]], dtype=spec.dtype)
-                    else:
-                        out[nm] = np.column_stack([arrays[c] for c in cs]).astype(spec.dtype, copy=False)
-                yield t, out
-        except (FileFormatError, ValidationError):
-            raise
-        except Exception as exc:  # damaged pages: pyarrow raises OSError, ArrowInvalid, ...
-            raise FileFormatError(p, f"damaged Parquet data: {exc}") from None
+        for t, out in _rechunk(_row_groups(p, pf, wanted, cols, header), int(chunk_rows)):
+            npz.check_time(p, t, None)
+            if t.size and not t[0] > last:
+                raise FileFormatError(p, f"time must be strictly increasing; sample {seen} ({t[0]!r}) follows "
+                                         f"{last!r}", field="time")
+            last = t[-1] if t.size else last
+            seen += t.size
+            yield t, out
         if header.n is not None and seen != header.n:
             raise FileFormatError(p, f"the table holds {seen} rows, the header declares {header.n}", field="time")
     finally:
         pf.close()
+
+
+def _row_groups(p: Path, pf: Any, wanted: list[str], cols: Mapping[str, list[str]], header: npz.StreamHeader
+                ) -> Iterator[tuple[NDArray[np.float64], dict[str, NDArray[Any]]]]:
+    """One row group at a time (``iter_batches`` keeps what it read in Arrow's pool: memory grows with the file)."""
+    for g in range(pf.metadata.num_row_groups):
+        try:
+            table = pf.read_row_group(g, columns=wanted, use_threads=True)
+        except Exception as exc:  # damaged pages: pyarrow raises OSError, ArrowInvalid, ...
+            raise FileFormatError(p, f"damaged Parquet data in row group {g}: {exc}") from None
+        arrays = {}
+        for col in wanted:
+            column = table.column(col)
+            if column.null_count:
+                raise FileFormatError(p, f"{column.null_count} null values (inertia writes missing samples as NaN)",
+                                      field=col)
+            arrays[col] = column.to_numpy()
+        out = {}
+        for nm, cs in cols.items():
+            spec = header.channels[nm]
+            if len(spec.shape) == 1:
+                out[nm] = np.asarray(arrays[cs[0]], dtype=spec.dtype)
+            else:  # column-major: each column is one contiguous copy, and time-axis filters read it contiguously
+                data = np.empty((table.num_rows, len(cs)), dtype=spec.dtype, order="F")
+                for k, c in enumerate(cs):
+                    data[:, k] = arrays[c]
+                out[nm] = data
+        yield np.asarray(arrays["time"], dtype=np.float64), out
+
+
+def _cat(arrays: Sequence[NDArray[Any]]) -> NDArray[Any]:
+    """``np.concatenate`` along time, keeping a column-major layout column-major."""
+    if arrays[0].ndim == 2 and arrays[0].flags.f_contiguous:
+        return np.asfortranarray(np.concatenate([a.T for a in arrays], axis=1).T)
+    return np.concatenate(arrays)
+
+
+def _rechunk(groups: Iterable[tuple[NDArray[np.float64], dict[str, NDArray[Any]]]], rows: int
+             ) -> Iterator[tuple[NDArray[np.float64], dict[str, NDArray[Any]]]]:
+    """Chunks of exactly ``rows`` rows (the last one shorter) from pieces of any length (views where one piece
+    holds the whole chunk)."""
+    pending: list[tuple[NDArray[np.float64], dict[str, NDArray[Any]]]] = []
+    held = 0
+
+    def take(k: int) -> tuple[NDArray[np.float64], dict[str, NDArray[Any]]]:
+        parts = []
+        while k:
+            t, d = pending[0]
+            if t.size <= k:
+                parts.append(pending.pop(0))
+                k -= t.size
+            else:
+                parts.append((t[:k], {c: v[:k] for c, v in d.items()}))
+                pending[0] = (t[k:], {c: v[k:] for c, v in d.items()})
+                k = 0
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate([t for t, _ in parts]), {c: _cat([d[c] for _, d in parts]) for c in parts[0][1]}
+
+    for t, d in groups:
+        pending.append((t, d))
+        held += t.size
+        while held >= rows:
+            held -= rows
+            yield take(rows)
+    if held:
+        yield take(held)
 
 
 class ChunkWriter:
