@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import time
 
 import numpy as np
@@ -145,12 +146,13 @@ def _run_streamed(model_path: str, path: str, chunk_rows: int, n_rows: int | Non
     from inertia.core.chunks import iter_chunks
 
     model = ActivityModel.load(model_path)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if n_rows is None:
         rec = classify_file(model, path, chunk_rows=chunk_rows)
         seconds = time.perf_counter() - t0
         summary = rec.summary("week")[0]
-        return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": rec.track.n,
+        return {"seconds": seconds, "cpu_s": time.process_time() - c0,
+                "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": rec.track.n,
                 "n_runs": len(rec.track.labels), "wear_time_s": summary.wear_time_s,
                 "time_in_activity_s": summary.time_in_activity_s, "n_days": len(summary.per_day)}
     sc, nw, runs, seen = StreamingClassifier(model, WEEK_RATE), NonWear(WEEK_RATE), RunLengths(), 0
@@ -167,7 +169,8 @@ def _run_streamed(model_path: str, path: str, chunk_rows: int, n_rows: int | Non
     nw.finish()
     seconds = time.perf_counter() - t0
     s, e, c = runs.runs()
-    return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(seen),
+    return {"seconds": seconds, "cpu_s": time.process_time() - c0,
+            "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(seen),
             "track": (s.tolist(), e.tolist(), [([*sc.classes, "null"])[k] for k in c.tolist()])}
 
 
@@ -178,7 +181,7 @@ def _run_memory(model_path: str, path: str, n_rows: int) -> dict:
     from inertia.core.chunks import iter_chunks
 
     model = ActivityModel.load(model_path)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     parts: dict[str, list] = {}
     seen = 0
     for _, data in iter_chunks(path, n_rows):  # one chunk: the whole day
@@ -194,7 +197,8 @@ def _run_memory(model_path: str, path: str, n_rows: int) -> dict:
     nw.finish()
     seconds = time.perf_counter() - t0
     tr = LabelTrack.from_labels(labels, WEEK_RATE)
-    return {"seconds": seconds, "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(labels.size),
+    return {"seconds": seconds, "cpu_s": time.process_time() - c0,
+            "peak_rss_mb": _peak_rss_mb(), "n_samples_per_node": int(labels.size),
             "track": (tr.starts.tolist(), tr.ends.tolist(), tr.labels)}
 
 
@@ -229,6 +233,7 @@ def week(args: argparse.Namespace) -> dict:
     wk = fresh(_run_streamed, model, args.week_file, args.chunk_rows, None)
     out["streamed_week"] = wk
     out["streamed_week"]["n_samples_all_nodes"] = 3 * wk["n_samples_per_node"]
+    out["load_average_1min_after"] = os.getloadavg()[0]
     out["target_s"] = 60.0
     out["target_met"] = wk["seconds"] < 60.0
     return out
