@@ -246,3 +246,25 @@ def test_cohort_on_a_local_cluster_survives_a_killed_worker_and_a_corrupt_file(c
     man = json.loads((out / "batch-manifest.json").read_text())
     assert sum(o["status"] == "skipped" for o in man["outcomes"]) == 21
     assert (out / "cohort_summary.csv").read_text() == before
+
+
+def test_pipeline_parameters(cohort, tmp_path):
+    from inertia.activity.streaming import ClassifyPipeline
+
+    with pytest.raises(ValidationError, match="cannot read"):
+        ClassifyPipeline(str(tmp_path / "missing.json"))
+    (tmp_path / "not.json").write_text("{}")
+    with pytest.raises(FileFormatError, match="not an activity model"):
+        ClassifyPipeline(str(tmp_path / "not.json"))
+    with pytest.raises(ValidationError, match="chunk_rows"):
+        ClassifyPipeline(str(cohort.model), chunk_rows=0)
+    a, b = ClassifyPipeline(str(cohort.model), chunk_rows=10), ClassifyPipeline(str(cohort.model))
+    assert a.get_params() == b.get_params() and len(a.get_params()["model_sha256"]) == 64  # chunks: not results
+    copy = tmp_path / "m.json"
+    copy.write_text(cohort.model.read_text().replace('"dataset": "simulated"', '"dataset": "other"'))
+    assert ClassifyPipeline(str(copy)).get_params()["model_sha256"] != a.get_params()["model_sha256"]
+    out = a(cohort.folder / "r00.npz")
+    assert out.n == 300 * RATE and out.summary.name == "r00.npz" and out.summary.day_basis == "24h_from_start"
+    path = out.save(tmp_path / "r00.npz.summary.json")
+    assert (tmp_path / "r00.npz.labels.csv").read_text().startswith("start_s,end_s,label\n")
+    assert RecordingSummary.from_json(path) == out.summary
