@@ -246,7 +246,7 @@ def main() -> None:
     ap.add_argument("--case", choices=("dsads", "week"), default="dsads", help="dsads (default) or week")
     ap.add_argument("--week-file", default=".out/week.parquet", help="week case: the Parquet file (made if absent)")
     ap.add_argument("--model", default=".out/week_model.json", help="week case: the 50 Hz model (made if absent)")
-    ap.add_argument("--chunk-rows", type=int, default=1 << 20, help="week case: rows per chunk")
+    ap.add_argument("--chunk-rows", type=int, default=1 << 18, help="week case: rows per chunk")
     args = ap.parse_args()
     if args.case == "week":
         text = json.dumps(week(args), indent=2)

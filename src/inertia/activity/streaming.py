@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
 from inertia.activity._threshold import OnlineThreshold
-from inertia.activity.cohort import LabelTrack, NonWear, RecordingSummary, RunLengths, summarize
+from inertia.activity.cohort import START_TIME_KEY, LabelTrack, NonWear, RecordingSummary, RunLengths, summarize
 from inertia.activity.features import _axis, _half, _valid_runs, calibrate, lowpass_sos
 from inertia.activity.model import ActivityModel
 from inertia.core.errors import ValidationError
@@ -41,8 +41,9 @@ from inertia.core.units import check_plausible
 __all__ = ["CHUNK_ROWS", "ClassifiedRecording", "ClassifyPipeline", "StreamingClassifier", "classify_file",
            "read_acc"]
 
-CHUNK_ROWS = 1 << 20
-"""Default rows per chunk of :func:`classify_file` (about 6 min at 50 Hz per MiB of rows; ~25 MB for 3 nodes)."""
+CHUNK_ROWS = 1 << 18
+"""Default rows per chunk of :func:`classify_file` (87 min at 50 Hz; a week of 3 nodes peaks at about 0.5 GB RSS,
+and runs faster than with 4 times larger chunks: docs/activity.md)."""
 
 
 PLAUSIBLE_EVERY = 97
@@ -296,8 +297,6 @@ def read_acc(path: str | PathLike[str], nodes: Mapping[str, str] | None = None
 
 
 def _start(meta: Mapping[str, Any]) -> str | None:
-    from inertia.activity.cohort import START_TIME_KEY
-
     v = meta.get(START_TIME_KEY)
     return None if v is None else str(v)
 

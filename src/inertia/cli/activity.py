@@ -109,7 +109,7 @@ def classify(model_path: Annotated[Path, typer.Option("--model", help="A model w
                  "--scheduler", help="Batch: address of a running Dask scheduler (tcp://HOST:8786).")] = None,
              chunk_rows: Annotated[int, typer.Option(
                  "--chunk-rows", min=1, help="Batch: rows per chunk when a Parquet recording is streamed (bounded "
-                                             "memory).")] = 1 << 20,
+                                             "memory).")] = 1 << 18,
              redo: Annotated[bool, typer.Option(
                  "--redo", help="Batch: recompute inputs an earlier run finished (default: skip them).")] = False,
              ) -> None:
