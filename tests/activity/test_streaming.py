@@ -164,3 +164,18 @@ def test_chunk_writer_and_reader(tmp_path):
     bad.write_bytes(path.read_bytes()[:200])
     with pytest.raises(FileFormatError, match="bad.parquet"):
         list(iter_chunks(bad, 3))
+
+
+def test_memory_does_not_grow_with_the_recording(model, tmp_path):
+    """Peak Python-tracked memory (numpy's arrays) of a streamed file: 2.5 times longer, about the same peak (the
+    files hold a row group per hour: the reader holds one and reads the next ahead)."""
+    import tracemalloc
+
+    peaks = []
+    for hours in (2.0, 5.0):
+        path = write_free_living(tmp_path / f"{hours}.parquet", hours * 3600, RATE, seed=1)
+        tracemalloc.start()
+        classify_file(model, path, chunk_rows=5000)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[1] < 1.3 * peaks[0], peaks
