@@ -43,3 +43,38 @@ def test_production_equals_reference_on_bandai_queries(small_bandai):
         sign = np.sign(np.sum(q * rec.orientations[t], axis=1))[:, None]
         np.testing.assert_allclose(rec.orientations[t] * sign, q, atol=1e-6)
     assert {r["take"] for r in db.recordings} and len(db.skeletons) >= 1
+
+
+def _fast_vs_reference(train, f):
+    from inertia.reconstruct._fast import HAVE_NUMBA, FastSearch
+    from tests.reconstruct.test_fast import compare
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba is not installed (the `fast` extra)")
+    gamma = {"ro": 1.0, "rr": 1.0, "rh": 1.0}
+    ties, n = compare(train, f, 33, gamma, FastSearch())
+    a = Reconstructor(train, k=33).reconstruct(f)
+    b = Reconstructor(train, k=33, search=FastSearch()).reconstruct(f)
+    sign = np.sign(np.sum(a.orientations * b.orientations, axis=2))[..., None]
+    np.testing.assert_allclose(b.orientations * sign, a.orientations, atol=1e-5)
+    return ties, n
+
+
+def test_fast_search_equals_the_reference_on_bandai_queries(small_bandai):
+    db = small_bandai
+    recs = dict(family_folds(db))["walking"]
+    rows = db.rows_of(recs)[::7][:40]  # a fixed sample of held-out queries
+    ties, n = _fast_vs_reference(db.without(recs), db.features(rows))
+    assert ties <= 2, f"{ties} of {n} queries differ by near-ties"
+
+
+@pytest.mark.slow
+def test_fast_search_equals_the_reference_on_the_whole_bandai_database():
+    from inertia.reconstruct.protocols import bandai_database
+
+    dataset_dir("bandai-namco-motion")  # skips when absent
+    db = bandai_database()
+    fam = np.array([db.recordings[r]["family"] for r in db.recording])
+    rows = np.flatnonzero(fam == "running")[::53][:64]  # 64 fixed held-out queries; N = 80,837 training rows
+    ties, n = _fast_vs_reference(db.subset(fam != "running"), db.features(rows))
+    assert ties <= 3, f"{ties} of {n} queries differ by near-ties"
