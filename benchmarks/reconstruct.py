@@ -1,20 +1,32 @@
-"""Motion-reconstruction benchmark (issue 19), printed as JSON.
+"""Motion-reconstruction benchmark (issues 19 and 20; the issue calls it ``benchmarks/reconstruction.py``), printed
+as JSON.
 
-    INERTIA_DATA=DIR python benchmarks/reconstruct.py [--db DB.npz] [--frames 256] [--ref-frames 2]
+    INERTIA_DATA=DIR python benchmarks/reconstruct.py [--db DB.npz] [--sizes base,1000000] [--frames 512]
+        [--online 200] [--ref-frames 64] [--repeat 3] [--part1-ref-frames 0]
 
-Throughput of the runtime (thesis eqs. 5.22-5.32; ideal features, 5 sensors, k = 33, all features) on the Bandai
-database with the ``running`` family held out, as in its leave-one-task-family-out fold: ``--frames`` query frames
-(every 10th running frame) against the other families' rows. The production path
-(:class:`inertia.reconstruct.Reconstructor`) is timed next to the plain baseline, the straightforward float64
-reference of the tests (``tests/reconstruct/reference.py``: one query and one training row at a time, relative
-heights by forward kinematics of every rotated shape), on ``--ref-frames`` of the same queries; the two are also
-compared on those frames (same neighbours, largest pose difference). ``--db`` reuses a database built by
-``inertia reconstruct build-db``; without it the database is built from the data home first (timed).
+Ideal features, 5 sensors, k = 33, all features (RO+RR+RH), on the Bandai database with the ``running`` family
+held out, as in its leave-one-task-family-out fold (N = 80,837 training rows; queries: every 10th running frame).
+For each database size (``base`` = those rows; larger sizes by :func:`inertia.reconstruct.augment.augmented_database`
+from them, seed 0):
+
+- ``reference``: the straightforward float64 path of part 1 (``ExhaustiveSearch`` over ``ThesisKernel``, batches
+  of 64), the plain baseline, on ``--ref-frames`` queries, timed in the same run;
+- ``batch``: :class:`~inertia.reconstruct._fast.FastSearch` through ``Reconstructor.reconstruct`` (batches of 256),
+  best of ``--repeat`` on ``--frames`` queries (frames/s);
+- ``online``: one frame at a time (``Reconstructor.reconstruct`` of a one-frame ``Features``, the online path),
+  latency median and 99th percentile over ``--online`` frames;
+- ``agreement``: fast vs reference on the reference's queries: frames with identical neighbour lists, frames that
+  differ only by near-ties (combined distances within 1e-6 relative), largest pose difference;
+- memory: the database's row arrays and the search's float32 features (bytes).
+
+``--part1-ref-frames`` also times the one-row-at-a-time reference of the tests (``tests/reconstruct/reference.py``)
+at the base size (minutes per frame). The load average is printed before and after: the machine is shared.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,17 +37,86 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import emit
 
-from inertia.reconstruct import Reconstructor
+from inertia.reconstruct import ExhaustiveSearch, Reconstructor
+from inertia.reconstruct._fast import HAVE_NUMBA, FastSearch
+from inertia.reconstruct._search import combine
+from inertia.reconstruct.augment import augmented_database, database_bytes
 from inertia.reconstruct.database import ShapeDatabase
+
+GAMMA = {"ro": 1.0, "rr": 1.0, "rh": 1.0}
+
+
+def agreement(train, feats, fast_rec, ref_rec, rel=1e-6):
+    exact = ExhaustiveSearch()
+    pe = exact.prepare(train, feats.sensors)
+    d_all = combine(exact.kernel.distances(pe.kernel_state, feats, ["ro", "rr", "rh"]), GAMMA)
+    same = ties = other = 0
+    for t in range(feats.n_frames):
+        a, b = fast_rec.neighbours[t], ref_rec.neighbours[t]
+        if a.tolist() == b.tolist():
+            same += 1
+            continue
+        da, db = d_all[t, a], d_all[t, b]
+        if np.allclose(da, db, rtol=0, atol=rel * np.abs(db[np.isfinite(db)]).max()):
+            ties += 1
+        else:
+            other += 1
+    sign = np.sign(np.sum(fast_rec.orientations * ref_rec.orientations, axis=2))[..., None]
+    return {"frames": feats.n_frames, "same_neighbours": same, "near_ties": ties, "other_differences": other,
+            "max_pose_difference": float(np.abs(fast_rec.orientations * sign - ref_rec.orientations).max())}
+
+
+def run_size(train, feats, a) -> dict:
+    out: dict = {"rows": train.n_rows, "database_bytes": database_bytes(train)}
+    search = FastSearch()
+    t = time.perf_counter()
+    fast = Reconstructor(train, k=33, search=search, batch_size=256)
+    out["prepare_s"] = time.perf_counter() - t
+    out["search_bytes"] = fast._prepared.nbytes
+    fast.reconstruct(feats.slice(0, 16))  # compile / warm up
+    fast.reconstruct(feats.slice(0, 1))
+    n_b = min(a.frames, feats.n_frames)
+    times = []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        fast.reconstruct(feats.slice(0, n_b))
+        times.append(time.perf_counter() - t)
+    out["batch"] = {"frames": n_b, "best_s": min(times), "frames_per_s": n_b / min(times),
+                    "all_s": times, "threads": search.n_threads}
+    lat = []
+    for i in range(min(a.online, feats.n_frames)):
+        f1 = feats.slice(i, i + 1)
+        t = time.perf_counter()
+        fast.reconstruct(f1)
+        lat.append(time.perf_counter() - t)
+    lat_ms = 1e3 * np.array(lat)
+    out["online"] = {"frames": len(lat), "median_ms": float(np.median(lat_ms)),
+                     "p99_ms": float(np.percentile(lat_ms, 99)),
+                     "frames_per_s_at_median": 1e3 / float(np.median(lat_ms))}
+    n_r = min(a.ref_frames, feats.n_frames)
+    ref = Reconstructor(train, k=33, search=ExhaustiveSearch(), batch_size=64)
+    fr = feats.slice(0, n_r)
+    t = time.perf_counter()
+    ref_rec = ref.reconstruct(fr)
+    ref_s = time.perf_counter() - t
+    out["reference"] = {"path": "ExhaustiveSearch(ThesisKernel) float64, batches of 64", "frames": n_r,
+                        "seconds": ref_s, "frames_per_s": n_r / ref_s}
+    out["batch_speedup_vs_reference"] = out["batch"]["frames_per_s"] / out["reference"]["frames_per_s"]
+    out["agreement"] = agreement(train, fr, fast.reconstruct(fr), ref_rec)
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--db", type=Path, default=None)
-    ap.add_argument("--frames", type=int, default=256)
-    ap.add_argument("--ref-frames", type=int, default=2)
+    ap.add_argument("--sizes", default="base,1000000")
+    ap.add_argument("--frames", type=int, default=512)
+    ap.add_argument("--online", type=int, default=200)
+    ap.add_argument("--ref-frames", type=int, default=64)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--part1-ref-frames", type=int, default=0)
     a = ap.parse_args()
-    out: dict = {}
+    out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()
     if a.db is None:
         from inertia.reconstruct.protocols import bandai_database
@@ -46,33 +127,32 @@ def main() -> None:
         db = ShapeDatabase.load(a.db)
         out["load_s"] = time.perf_counter() - t0
     fam = np.array([db.recordings[r]["family"] for r in db.recording])
-    train = db.subset(fam != "running")
-    rows = np.flatnonzero(fam == "running")[::10][: a.frames]
+    base = db.subset(fam != "running")
+    rows = np.flatnonzero(fam == "running")[::10]
     feats = db.features(rows)
-    recon = Reconstructor(train, k=33)
-    t = time.perf_counter()
-    rec = recon.reconstruct(feats)
-    prod_s = time.perf_counter() - t
-    out["database_rows"] = train.n_rows
-    out["production"] = {"frames": len(rows), "seconds": prod_s, "frames_per_s": len(rows) / prod_s,
-                         "batch_size": recon.batch_size}
+    out["queries"] = {"held_out_family": "running", "available": len(rows)}
+    sizes = {}
+    for s in a.sizes.split(","):
+        if s == "base":
+            train = base
+        else:
+            t = time.perf_counter()
+            train = augmented_database(base, int(s), seed=0)
+            aug_s = time.perf_counter() - t
+        sizes[str(train.n_rows)] = run_size(train, feats, a)
+        if s != "base":
+            sizes[str(train.n_rows)]["augment_s"] = aug_s
+        del train
+    out["sizes"] = sizes
+    if a.part1_ref_frames:
+        from tests.reconstruct.reference import reconstruct_one
 
-    from tests.reconstruct.reference import reconstruct_one
-
-    n_ref = min(a.ref_frames, len(rows))
-    t = time.perf_counter()
-    same, worst = 0, 0.0
-    for i in range(n_ref):
-        q, order, _w = reconstruct_one(train, recon.sensors, feats.orientations[i], feats.ranges[i],
-                                       feats.heights[i], 33, recon.gamma)
-        same += int(order == rec.neighbours[i].tolist())
-        sign = np.sign(np.sum(q * rec.orientations[i], axis=1))[:, None]
-        worst = max(worst, float(np.abs(rec.orientations[i] * sign - q).max()))
-    ref_s = time.perf_counter() - t
-    out["reference"] = {"frames": n_ref, "seconds": ref_s, "frames_per_s": n_ref / ref_s}
-    out["speedup"] = out["production"]["frames_per_s"] / out["reference"]["frames_per_s"]
-    out["agreement"] = {"frames_with_same_neighbours": same, "frames_compared": n_ref,
-                        "max_quaternion_difference": worst}
+        t = time.perf_counter()
+        for i in range(a.part1_ref_frames):
+            reconstruct_one(base, feats.sensors, feats.orientations[i], feats.ranges[i], feats.heights[i], 33, GAMMA)
+        out["one_row_reference"] = {"frames": a.part1_ref_frames,
+                                    "frames_per_s": a.part1_ref_frames / (time.perf_counter() - t)}
+    out["load_average_after"] = os.getloadavg()
     emit({"benchmark": "reconstruct", **out})
 
 

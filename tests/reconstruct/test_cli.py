@@ -52,6 +52,16 @@ def test_build_db_evaluate_and_run(bvh_dir, tmp_path, capsys):
     assert res["frames"] == 24 and res["per_task"].keys() == {"run"}
     assert len(res["excluded"]) == 1 and "left out" in res["excluded"][0] and "excluded" in out
     assert res["position_error_cm"] > 0.1  # not matched against itself
+    assert "fast search" in out
+    js2 = tmp_path / "eval_exact.json"
+    code, out, err = run_main(capsys, "reconstruct", "evaluate", "--db", str(db_path), "--test-dir", str(one),
+                              "--k", "3", "--json", str(js2), "--search", "exact")
+    assert code == 0, err
+    exact = json.loads(js2.read_text())
+    assert abs(exact["position_error_cm"] - res["position_error_cm"]) < 1e-4
+    code, out, err = run_main(capsys, "reconstruct", "evaluate", "--db", str(db_path), "--test-dir", str(one),
+                              "--json", str(js2), "--search", "bogus")
+    assert code != 0 and "bogus" in out + err
 
     bvh_out = tmp_path / "rec.bvh"
     code, out, err = run_main(capsys, "reconstruct", "run", "--db", str(db_path), "--input", str(src),

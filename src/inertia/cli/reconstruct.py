@@ -24,6 +24,18 @@ KOpt = Annotated[int, typer.Option("--k", min=1, help="Neighbours interpolated (
 FeatOpt = Annotated[str, typer.Option("--features", help="Comma-separated subset of ro,rr,rh (gamma 1 each).")]
 SensOpt = Annotated[str, typer.Option("--sensors", help="Comma-separated sensors, the pelvis included.")]
 ALL_SENSORS = "pelvis,wrist_left,wrist_right,ankle_left,ankle_right"
+SearchOpt = Annotated[str, typer.Option("--search", help="Neighbour search: fast (compiled exact search, the batch "
+                                                         "path; float64 without numba) or exact (part 1's float64 "
+                                                         "path).")]
+
+
+def _search(make, name: str):
+    from inertia.core.errors import ValidationError
+
+    try:
+        return make(name)
+    except ValidationError as e:
+        raise typer.BadParameter(str(e), param_hint="--search") from None
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -84,6 +96,7 @@ def evaluate(
     sensors: SensOpt = ALL_SENSORS,
     bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
                                                                             "frame (0: off).")] = 1,
+    search: SearchOpt = "fast",
 ) -> None:
     """Reconstruct every test motion (ideal features) against the database and score it; a test motion that is
     also in the database is left out of it for its own queries (the output lists these).
@@ -93,8 +106,10 @@ def evaluate(
     from inertia.reconstruct.database import ShapeDatabase
     from inertia.reconstruct.evaluate import evaluate_motions
     from inertia.reconstruct.protocols import find_motion_files, read_motions
+    from inertia.reconstruct.searches import search_named
 
     check_output(json_out, "--json")
+    finder = _search(search_named, search)
     database = ShapeDatabase.load(db)
     files = find_motion_files(test_dir)
     if not files:
@@ -102,10 +117,11 @@ def evaluate(
     motions = list(read_motions(files))
     with counted("reconstructing") as progress:
         res, _ = evaluate_motions(database, motions, k=k, gamma=features, sensors=sensors,
-                                  bounds_every=bounds_every, progress=progress)
+                                  bounds_every=bounds_every, progress=progress, search=finder, batch_size=256)
     _write_json(json_out, res.flat())
     m = res.metrics
-    say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s: e^P {m['position_error_cm']:.2f} cm, "
+    say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s ({search} search, batches of 256): "
+        f"e^P {m['position_error_cm']:.2f} cm, "
         f"e^O {m['orientation_error_deg']:.2f} deg, relative accuracy {m['relative_accuracy_pct']:.1f} %")
     for note in res.excluded:
         say(f"excluded: {note}")
@@ -121,6 +137,7 @@ def run(
     k: KOpt = 33,
     features: FeatOpt = "ro,rr,rh",
     sensors: SensOpt = ALL_SENSORS,
+    search: SearchOpt = "fast",
 ) -> None:
     """Reconstruct a full-body motion from a recording and write it as BVH (pelvis at the origin, or on the
     input's pelvis trajectory for a BVH input).
@@ -144,7 +161,10 @@ def run(
     else:
         feats, stream = read_recording(input_file, sensors)
         rate = stream.rate or 30.0
-    recon = Reconstructor(database, sensors=sensors, k=k, gamma=features)
+    from inertia.reconstruct.searches import search_named
+
+    recon = Reconstructor(database, sensors=sensors, k=k, gamma=features, search=_search(search_named, search),
+                          batch_size=256)
     with counted("reconstructing") as progress:
         rec = recon.reconstruct(feats, progress=progress)
     motion_out = motion_from_reconstruction(database.skeleton, rec, rate, origin=origin, source=str(input_file))
