@@ -19,6 +19,11 @@ from them, seed 0):
   differ only by near-ties (combined distances within 1e-6 relative), largest pose difference;
 - memory: the database's row arrays and the search's float32 features (bytes).
 
+``--approx-every Q`` compares the approximate search (:class:`~inertia.reconstruct.approx.ApproxSearch`, FAISS
+candidates re-ranked with the stated bound) with the exact one on the leave-one-task-family-out folds of the whole
+database, on every ``Q``-th frame of each held-out family: recall of the exact 33 neighbours, e^P and e^O of both,
+throughput of both (``--approx-only`` skips the sizes).
+
 ``--part1-ref-frames`` also times the one-row-at-a-time reference of the tests (``tests/reconstruct/reference.py``)
 at the base size (minutes per frame). The load average is printed before and after: the machine is shared.
 """
@@ -106,6 +111,40 @@ def run_size(train, feats, a) -> dict:
     return out
 
 
+def approx_folds(db, every: int, n_candidates: int) -> dict:
+    from inertia.reconstruct.approx import ApproxSearch
+    from inertia.reconstruct.evaluate import evaluate_rows
+    from inertia.reconstruct.experiments import family_folds
+
+    out: dict = {"query_every": every, "n_candidates": n_candidates, "folds": {}}
+    tot = {"frames": 0, "recall_sum": 0.0}
+    for fam, recs in family_folds(db):
+        train = db.without(recs)
+        rows = db.rows_of(recs)[::every]
+        res = {}
+        for name, search in (("exact", FastSearch()), ("approx", ApproxSearch(n_candidates=n_candidates))):
+            t = time.perf_counter()
+            r, rec = evaluate_rows(train, db, rows, k=33, search=search, bounds_every=0, batch_size=256)
+            res[name] = {"position_error_cm": r.metrics["position_error_cm"],
+                         "orientation_error_deg": r.metrics["orientation_error_deg"],
+                         "frames_per_s": r.frames_per_s, "seconds_with_prepare": time.perf_counter() - t,
+                         "neighbours": rec.neighbours}
+        ex, ap = res["exact"].pop("neighbours"), res["approx"].pop("neighbours")
+        recall = float(np.mean([len(set(a) & set(b)) / 33 for a, b in zip(ex, ap, strict=True)]))
+        out["folds"][fam] = {"rows": train.n_rows, "frames": len(rows), "recall_at_33": recall, **res,
+                             "delta_position_error_cm": res["approx"]["position_error_cm"]
+                             - res["exact"]["position_error_cm"],
+                             "delta_orientation_error_deg": res["approx"]["orientation_error_deg"]
+                             - res["exact"]["orientation_error_deg"]}
+        tot["frames"] += len(rows)
+        tot["recall_sum"] += recall * len(rows)
+    f = out["folds"].values()
+    out["mean_over_families"] = {key: float(np.mean([v[key] for v in f])) for key in
+                                 ("recall_at_33", "delta_position_error_cm", "delta_orientation_error_deg")}
+    out["recall_at_33_pooled"] = tot["recall_sum"] / tot["frames"]
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--db", type=Path, default=None)
@@ -115,6 +154,9 @@ def main() -> None:
     ap.add_argument("--ref-frames", type=int, default=64)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--part1-ref-frames", type=int, default=0)
+    ap.add_argument("--approx-every", type=int, default=0)
+    ap.add_argument("--approx-candidates", type=int, default=1024)
+    ap.add_argument("--approx-only", action="store_true")
     a = ap.parse_args()
     out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()
@@ -131,8 +173,10 @@ def main() -> None:
     rows = np.flatnonzero(fam == "running")[::10]
     feats = db.features(rows)
     out["queries"] = {"held_out_family": "running", "available": len(rows)}
+    if a.approx_every:
+        out["approx_vs_exact"] = approx_folds(db, a.approx_every, a.approx_candidates)
     sizes = {}
-    for s in a.sizes.split(","):
+    for s in ([] if a.approx_only else a.sizes.split(",")):
         if s == "base":
             train = base
         else:

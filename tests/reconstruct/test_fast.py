@@ -95,3 +95,14 @@ def test_without_numba_the_reference_path_runs(db):
     np.testing.assert_allclose(b.orientations, a.orientations)
     with pytest.raises(ValidationError, match="threads"):
         FastSearch(threads=0)
+
+
+@needs_numba
+def test_the_two_pass_batch_kernel_of_large_databases_agrees(db, monkeypatch):
+    from inertia.reconstruct import _fast
+
+    monkeypatch.setattr(_fast, "_TWO_PASS", 0)
+    f = ideal_features(varied_motion(11, 40, 1.2))
+    for gamma in GAMMAS[:3]:
+        ties, n = compare(db, f, 9, gamma, FastSearch())
+        assert ties <= 1, f"{ties} of {n} frames differ by near-ties"

@@ -25,8 +25,9 @@ FeatOpt = Annotated[str, typer.Option("--features", help="Comma-separated subset
 SensOpt = Annotated[str, typer.Option("--sensors", help="Comma-separated sensors, the pelvis included.")]
 ALL_SENSORS = "pelvis,wrist_left,wrist_right,ankle_left,ankle_right"
 SearchOpt = Annotated[str, typer.Option("--search", help="Neighbour search: fast (compiled exact search, the batch "
-                                                         "path; float64 without numba) or exact (part 1's float64 "
-                                                         "path).")]
+                                                         "path; float64 without numba), exact (part 1's float64 "
+                                                         "path) or approx (FAISS candidates re-ranked, the "
+                                                         "'ann' extra).")]
 
 
 def _search(make, name: str):

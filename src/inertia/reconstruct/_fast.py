@@ -63,6 +63,7 @@ __all__ = ["HAVE_NUMBA", "FastPrepared", "FastSearch", "chord_angle_coefficients
 
 _BLOCK = 2048  # rows per cache block (~300 KB of float32 features: the L2 of one core here holds 512 KB)
 _GROUP = 8  # queries sharing one pass over a block (batch path)
+_TWO_PASS = 250_000  # rows above which the batch path recomputes instead of buffering (see FastSearch._batch)
 
 
 def chord_angle_coefficients(degree: int = 8) -> NDArray[np.float32]:
@@ -103,9 +104,9 @@ class FastPrepared:
 
 
 @njit(fastmath=True, cache=True, nogil=True, boundscheck=False)
-def _block(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, a, b, use, o_ro, o_rr, o_rh):  # pragma: no cover - compiled
+def _block(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, a, b, use, o_ro, o_rr, o_rh, off=0):  # pragma: no cover
     """Distances d^RO (eqs. 5.22-5.23, by the chord), d^RR (eq. 5.24), d^RH (eqs. 5.25-5.26) of rows ``a:b`` for one
-    query into ``o_*[a:b]`` (float32); returns the block's maxima and minima.
+    query into ``o_*[a - off:b - off]`` (float32); returns the block's maxima and minima.
 
     Every inner loop runs over 1-D slices from 0 (not ``range(a, b)`` over 3-D arrays): measured, only then does
     LLVM vectorise it (AVX2, 8 float32 lanes; 3.1x faster on this machine)."""
@@ -117,7 +118,7 @@ def _block(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, a, b, use, o_ro, o_rr, o_rh):
         c0, c1, c2, c3, c4, c5, c6, c7, c8 = (coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6],
                                               coef[7], coef[8])
         nj = ro.shape[0]
-        out = o_ro[a:b]
+        out = o_ro[a - off:b - off]
         for j in range(nj):
             w, x, y, z = q_ro[j, 0], q_ro[j, 1], q_ro[j, 2], q_ro[j, 3]
             qw, qx, qy, qz = ro[j, 0, a:b], ro[j, 1, a:b], ro[j, 2, a:b], ro[j, 3, a:b]
@@ -148,7 +149,7 @@ def _block(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, a, b, use, o_ro, o_rr, o_rh):
             m0 = min(m0, v)
         mx[0], mn[0] = m1, m0
     if use[1]:
-        out = o_rr[a:b]
+        out = o_rr[a - off:b - off]
         for p in range(rr.shape[0]):
             qv = q_rr[p]
             col = rr[p, a:b]
@@ -164,7 +165,7 @@ def _block(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, a, b, use, o_ro, o_rr, o_rh):
             m0 = min(m0, v)
         mx[1], mn[1] = m1, m0
     if use[2]:
-        out = o_rh[a:b]
+        out = o_rh[a - off:b - off]
         zx, zy, zz = q_z[0], q_z[1], q_z[2]
         for j in range(cc.shape[0]):
             hv = q_h[j]
@@ -322,6 +323,72 @@ def _group(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, use, gamma, equal, k, out_i, 
         _combined(o_ro[i], o_rr[i], o_rh[i], mxs[i], flat, use, gamma, sums, out_i[i], out_d[i])
 
 
+@njit(cache=True, nogil=True)
+def _group_twopass(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, use, gamma, equal, k, out_i, out_d):  # pragma: no cover
+    """:func:`_group` without the ``(m, N)`` distance buffers, for large ``N``: a first pass over the blocks finds
+    the maxima, a second recomputes each block's distances (in L1/L2) and keeps the top-k as it goes; the winners'
+    distances are recomputed at the end. Twice the arithmetic, a fraction of the memory traffic."""
+    n = rr.shape[1]
+    m = q_ro.shape[0]
+    b_ro = np.empty((m, _BLOCK), dtype=np.float32)
+    b_rr = np.empty((m, _BLOCK), dtype=np.float32)
+    b_rh = np.empty((m, _BLOCK), dtype=np.float32)
+    score = np.empty(_BLOCK, dtype=np.float32)
+    mxs = np.full((m, 3), -np.inf, dtype=np.float32)
+    mns = np.full((m, 3), np.inf, dtype=np.float32)
+    for a in range(0, n, _BLOCK):
+        b = min(a + _BLOCK, n)
+        for i in range(m):
+            bx, bn = _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, a, b, use, b_ro[i], b_rr[i], b_rh[i],
+                            a)
+            for x in range(3):
+                mxs[i, x] = max(mxs[i, x], bx[x])
+                mns[i, x] = min(mns[i, x], bn[x])
+    flat = np.zeros((m, 3), dtype=np.bool_)
+    for i in range(m):
+        for x in range(3):
+            flat[i, x] = not mxs[i, x] > mns[i, x]
+    top_v = np.full((m, k), -np.inf, dtype=np.float32)
+    cnt = np.zeros(m, dtype=np.int64)
+    sums = np.zeros((m, 3))
+    part = np.zeros(3)
+    for a in range(0, n, _BLOCK):
+        b = min(a + _BLOCK, n)
+        for i in range(m):
+            _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, a, b, use, b_ro[i], b_rr[i], b_rh[i], a)
+            _scores(b_ro[i], b_rr[i], b_rh[i], mxs[i], flat[i], use, gamma, equal, 0, b - a, score, part)
+            for x in range(3):
+                sums[i, x] += part[x]
+            c = cnt[i]
+            thr = top_v[i, k - 1] if c == k else np.float32(-np.inf)
+            for r in range(b - a):
+                v = score[r]
+                if c < k or v > thr:
+                    pos = c if c < k else k - 1
+                    while pos > 0 and top_v[i, pos - 1] < v:
+                        top_v[i, pos] = top_v[i, pos - 1]
+                        out_i[i, pos] = out_i[i, pos - 1]
+                        pos -= 1
+                    top_v[i, pos] = v
+                    out_i[i, pos] = a + r
+                    if c < k:
+                        c += 1
+                    if c == k:
+                        thr = top_v[i, k - 1]
+            cnt[i] = c
+    one = np.empty((3, 1), dtype=np.float32)
+    w_ro = np.empty(k, dtype=np.float32)
+    w_rr = np.empty(k, dtype=np.float32)
+    w_rh = np.empty(k, dtype=np.float32)
+    pos_k = np.arange(k)
+    for i in range(m):
+        for j in range(k):
+            r = out_i[i, j]
+            _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, r, r + 1, use, one[0], one[1], one[2], r)
+            w_ro[j], w_rr[j], w_rh[j] = one[0, 0], one[1, 0], one[2, 0]
+        _combined(w_ro, w_rr, w_rh, mxs[i], flat[i], use, gamma, sums[i], pos_k, out_d[i])
+
+
 def _query_arrays(features: Features, which: Sequence[str], n_b: int, n_p: int) -> tuple[NDArray[np.float32], ...]:
     n_q = features.n_frames
     q_ro = np.ascontiguousarray(features.relative_orientations(), dtype=np.float32)
@@ -454,8 +521,13 @@ class FastSearch:
         n_q = qs[0].shape[0]
         out_i = np.zeros((n_q, k), np.int64)
         out_d = np.zeros((n_q, k))
-        self._map(_group, [(p.ro, p.rr, p.c, *(q[a:a + _GROUP] for q in qs), _COEF, use, g, equal, k,
-                            out_i[a:a + _GROUP], out_d[a:a + _GROUP]) for a in range(0, n_q, _GROUP)])
+        # measured at N = 1 M: the (8, N) distance buffers of _group made the batch path barely faster than one frame
+        # at a time (11 vs 8 frames/s, memory-bound); above _TWO_PASS rows the two-pass kernel (no buffers, groups
+        # of 32) runs instead
+        big = p.n_rows > _TWO_PASS
+        kern, size = (_group_twopass, 4 * _GROUP) if big else (_group, _GROUP)
+        self._map(kern, [(p.ro, p.rr, p.c, *(q[a:a + size] for q in qs), _COEF, use, g, equal, k,
+                          out_i[a:a + size], out_d[a:a + size]) for a in range(0, n_q, size)])
         return out_i, out_d
 
     def __getstate__(self) -> dict[str, Any]:

@@ -1,6 +1,7 @@
 """The neighbour searches by name, for the CLI and result files: ``exact`` (part 1's float64 path,
 :class:`~inertia.reconstruct._search.ExhaustiveSearch`), ``fast`` (the compiled exact search,
-:class:`~inertia.reconstruct._fast.FastSearch`; the float64 path when numba is absent)."""
+:class:`~inertia.reconstruct._fast.FastSearch`; the float64 path when numba is absent), ``approx`` (FAISS candidates
+re-ranked with a bound, :class:`~inertia.reconstruct.approx.ApproxSearch`)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from inertia.reconstruct._search import ExhaustiveSearch, NeighbourSearch
 
 __all__ = ["SEARCHES", "search_named"]
 
-SEARCHES = ("fast", "exact")
+SEARCHES = ("fast", "exact", "approx")
 
 
 def search_named(name: str, *, threads: int | None = None) -> NeighbourSearch:
@@ -19,4 +20,10 @@ def search_named(name: str, *, threads: int | None = None) -> NeighbourSearch:
         return FastSearch(threads=threads)
     if name == "exact":
         return ExhaustiveSearch()
+    if name == "approx":
+        from inertia.reconstruct.approx import ApproxSearch, have_faiss
+
+        if not have_faiss():
+            raise ValidationError("--search approx needs faiss: pip install 'inertia[ann]'")
+        return ApproxSearch(threads=threads)
     raise ValidationError(f"unknown search {name!r}: expected one of {', '.join(SEARCHES)}")
