@@ -17,7 +17,9 @@ from them, seed 0):
   latency median and 99th percentile over ``--online`` frames;
 - ``agreement``: fast vs reference on the reference's queries: frames with identical neighbour lists, frames that
   differ only by near-ties (combined distances within 1e-6 relative), largest pose difference;
-- memory: the database's row arrays and the search's float32 features (bytes).
+- memory: the database's row arrays and the search's float32 features (bytes);
+- ``approx`` (with ``--approx-sizes``): the approximate search at that size: index build time, batch frames/s,
+  online latency, memory, recall of the exact 33 neighbours of the batch frames.
 
 ``--approx-every Q`` compares the approximate search (:class:`~inertia.reconstruct.approx.ApproxSearch`, FAISS
 candidates re-ranked with the stated bound) with the exact one on the leave-one-task-family-out folds of the whole
@@ -108,6 +110,35 @@ def run_size(train, feats, a) -> dict:
                         "seconds": ref_s, "frames_per_s": n_r / ref_s}
     out["batch_speedup_vs_reference"] = out["batch"]["frames_per_s"] / out["reference"]["frames_per_s"]
     out["agreement"] = agreement(train, fr, fast.reconstruct(fr), ref_rec)
+    if a.approx_sizes:
+        out["approx"] = run_approx(train, feats.slice(0, n_b), fast.reconstruct(feats.slice(0, n_b)), a)
+    return out
+
+
+def run_approx(train, feats, exact_rec, a) -> dict:
+    from inertia.reconstruct.approx import ApproxSearch
+
+    search = ApproxSearch(n_candidates=a.approx_candidates)
+    t = time.perf_counter()
+    recon = Reconstructor(train, k=33, search=search, batch_size=256)
+    out = {"n_candidates": a.approx_candidates, "build_s": time.perf_counter() - t,
+           "index_and_rerank_bytes": recon._prepared.nbytes, "nlist": recon._prepared.index.nlist,
+           "nprobe": recon._prepared.index.nprobe}
+    times = []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        rec = recon.reconstruct(feats)
+        times.append(time.perf_counter() - t)
+    out["batch"] = {"frames": feats.n_frames, "frames_per_s": feats.n_frames / min(times), "all_s": times}
+    lat = []
+    for i in range(min(a.online, feats.n_frames)):
+        f1 = feats.slice(i, i + 1)
+        t = time.perf_counter()
+        recon.reconstruct(f1)
+        lat.append(1e3 * (time.perf_counter() - t))
+    out["online"] = {"frames": len(lat), "median_ms": float(np.median(lat)), "p99_ms": float(np.percentile(lat, 99))}
+    out["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
+                                                  zip(rec.neighbours, exact_rec.neighbours, strict=True)]))
     return out
 
 
@@ -157,6 +188,7 @@ def main() -> None:
     ap.add_argument("--approx-every", type=int, default=0)
     ap.add_argument("--approx-candidates", type=int, default=1024)
     ap.add_argument("--approx-only", action="store_true")
+    ap.add_argument("--approx-sizes", action="store_true", help="also time the approximate search at each size")
     a = ap.parse_args()
     out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()

@@ -98,7 +98,7 @@ def test_without_numba_the_reference_path_runs(db):
 
 
 @needs_numba
-def test_the_two_pass_batch_kernel_of_large_databases_agrees(db, monkeypatch):
+def test_large_database_batches_run_frame_by_frame_and_agree(db, monkeypatch):
     from inertia.reconstruct import _fast
 
     monkeypatch.setattr(_fast, "_TWO_PASS", 0)

@@ -63,7 +63,7 @@ __all__ = ["HAVE_NUMBA", "FastPrepared", "FastSearch", "chord_angle_coefficients
 
 _BLOCK = 2048  # rows per cache block (~300 KB of float32 features: the L2 of one core here holds 512 KB)
 _GROUP = 8  # queries sharing one pass over a block (batch path)
-_TWO_PASS = 250_000  # rows above which the batch path recomputes instead of buffering (see FastSearch._batch)
+_TWO_PASS = 250_000  # rows above which a batch runs frame by frame (see FastSearch._batch)
 
 
 def chord_angle_coefficients(degree: int = 8) -> NDArray[np.float32]:
@@ -323,72 +323,6 @@ def _group(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, use, gamma, equal, k, out_i, 
         _combined(o_ro[i], o_rr[i], o_rh[i], mxs[i], flat, use, gamma, sums, out_i[i], out_d[i])
 
 
-@njit(cache=True, nogil=True)
-def _group_twopass(ro, rr, cc, q_ro, q_rr, q_z, q_h, coef, use, gamma, equal, k, out_i, out_d):  # pragma: no cover
-    """:func:`_group` without the ``(m, N)`` distance buffers, for large ``N``: a first pass over the blocks finds
-    the maxima, a second recomputes each block's distances (in L1/L2) and keeps the top-k as it goes; the winners'
-    distances are recomputed at the end. Twice the arithmetic, a fraction of the memory traffic."""
-    n = rr.shape[1]
-    m = q_ro.shape[0]
-    b_ro = np.empty((m, _BLOCK), dtype=np.float32)
-    b_rr = np.empty((m, _BLOCK), dtype=np.float32)
-    b_rh = np.empty((m, _BLOCK), dtype=np.float32)
-    score = np.empty(_BLOCK, dtype=np.float32)
-    mxs = np.full((m, 3), -np.inf, dtype=np.float32)
-    mns = np.full((m, 3), np.inf, dtype=np.float32)
-    for a in range(0, n, _BLOCK):
-        b = min(a + _BLOCK, n)
-        for i in range(m):
-            bx, bn = _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, a, b, use, b_ro[i], b_rr[i], b_rh[i],
-                            a)
-            for x in range(3):
-                mxs[i, x] = max(mxs[i, x], bx[x])
-                mns[i, x] = min(mns[i, x], bn[x])
-    flat = np.zeros((m, 3), dtype=np.bool_)
-    for i in range(m):
-        for x in range(3):
-            flat[i, x] = not mxs[i, x] > mns[i, x]
-    top_v = np.full((m, k), -np.inf, dtype=np.float32)
-    cnt = np.zeros(m, dtype=np.int64)
-    sums = np.zeros((m, 3))
-    part = np.zeros(3)
-    for a in range(0, n, _BLOCK):
-        b = min(a + _BLOCK, n)
-        for i in range(m):
-            _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, a, b, use, b_ro[i], b_rr[i], b_rh[i], a)
-            _scores(b_ro[i], b_rr[i], b_rh[i], mxs[i], flat[i], use, gamma, equal, 0, b - a, score, part)
-            for x in range(3):
-                sums[i, x] += part[x]
-            c = cnt[i]
-            thr = top_v[i, k - 1] if c == k else np.float32(-np.inf)
-            for r in range(b - a):
-                v = score[r]
-                if c < k or v > thr:
-                    pos = c if c < k else k - 1
-                    while pos > 0 and top_v[i, pos - 1] < v:
-                        top_v[i, pos] = top_v[i, pos - 1]
-                        out_i[i, pos] = out_i[i, pos - 1]
-                        pos -= 1
-                    top_v[i, pos] = v
-                    out_i[i, pos] = a + r
-                    if c < k:
-                        c += 1
-                    if c == k:
-                        thr = top_v[i, k - 1]
-            cnt[i] = c
-    one = np.empty((3, 1), dtype=np.float32)
-    w_ro = np.empty(k, dtype=np.float32)
-    w_rr = np.empty(k, dtype=np.float32)
-    w_rh = np.empty(k, dtype=np.float32)
-    pos_k = np.arange(k)
-    for i in range(m):
-        for j in range(k):
-            r = out_i[i, j]
-            _block(ro, rr, cc, q_ro[i], q_rr[i], q_z[i], q_h[i], coef, r, r + 1, use, one[0], one[1], one[2], r)
-            w_ro[j], w_rr[j], w_rh[j] = one[0, 0], one[1, 0], one[2, 0]
-        _combined(w_ro, w_rr, w_rh, mxs[i], flat[i], use, gamma, sums[i], pos_k, out_d[i])
-
-
 def _query_arrays(features: Features, which: Sequence[str], n_b: int, n_p: int) -> tuple[NDArray[np.float32], ...]:
     n_q = features.n_frames
     q_ro = np.ascontiguousarray(features.relative_orientations(), dtype=np.float32)
@@ -413,7 +347,8 @@ class FastSearch:
         (:class:`~inertia.reconstruct._search.ExhaustiveSearch`), which is also what runs without numba.
 
     A query of one frame runs the **online** path (its rows split into one chunk per thread, the chunks' top-k
-    merged); more frames run the **batch** path (threads over groups of 8 frames that share each cache block).
+    merged); more frames run the **batch** path (threads over groups of 8 frames that share each cache block), or,
+    above 250,000 rows, the online path frame by frame (measured faster there).
     Threads are plain Python threads over serial kernels rather than numba's ``parallel=True``: the same speed here,
     and a parallel kernel took over a minute to compile on this machine.
     """
@@ -521,13 +456,16 @@ class FastSearch:
         n_q = qs[0].shape[0]
         out_i = np.zeros((n_q, k), np.int64)
         out_d = np.zeros((n_q, k))
-        # measured at N = 1 M: the (8, N) distance buffers of _group made the batch path barely faster than one frame
-        # at a time (11 vs 8 frames/s, memory-bound); above _TWO_PASS rows the two-pass kernel (no buffers, groups
-        # of 32) runs instead
-        big = p.n_rows > _TWO_PASS
-        kern, size = (_group_twopass, 4 * _GROUP) if big else (_group, _GROUP)
-        self._map(kern, [(p.ro, p.rr, p.c, *(q[a:a + size] for q in qs), _COEF, use, g, equal, k,
-                          out_i[a:a + size], out_d[a:a + size]) for a in range(0, n_q, size)])
+        if p.n_rows > _TWO_PASS:
+            # measured at N = 1 M (benchmarks/reconstruct.py): batches of 8 with (8, N) distance buffers 11.2
+            # frames/s (memory-bound; that run shared the machine with another of ours), a two-pass kernel without
+            # buffers (maxima, then each block recomputed in cache, groups of 32) 17.4 frames/s, one frame at a time
+            # over both cores 27.5 frames/s in the same run: large batches run frame by frame
+            for t in range(n_q):
+                out_i[t], out_d[t] = self._online(p, [q[t] for q in qs], use, g, equal, k)
+            return out_i, out_d
+        self._map(_group, [(p.ro, p.rr, p.c, *(q[a:a + _GROUP] for q in qs), _COEF, use, g, equal, k,
+                            out_i[a:a + _GROUP], out_d[a:a + _GROUP]) for a in range(0, n_q, _GROUP)])
         return out_i, out_d
 
     def __getstate__(self) -> dict[str, Any]:
