@@ -382,7 +382,20 @@ class FastSearch:
         ro = np.ascontiguousarray(db.feature_ro(sensors).transpose(1, 2, 0), dtype=np.float32)
         rr = np.ascontiguousarray(db.feature_rr(sensors).T, dtype=np.float32)
         c = np.ascontiguousarray(db.relative_sensor_positions(sensors).transpose(1, 2, 0), dtype=np.float32)
-        return FastPrepared(tuple(sensors), ro, rr, c, None)
+        prepared = FastPrepared(tuple(sensors), ro, rr, c, None)
+        self._warm(prepared)
+        return prepared
+
+    def _warm(self, p: FastPrepared) -> None:
+        """Compile (or load from numba's cache: seconds in a fresh process) every kernel once, here rather than in
+        the first timed frame (measured: `inertia reconstruct evaluate` reported 37 frames/s without this)."""
+        n_b, n_p = p.ro.shape[0] + 1, p.rr.shape[0]
+        q = (np.tile(np.array([1, 0, 0, 0], np.float32), (2, n_b - 1, 1)), np.zeros((2, n_p), np.float32),
+             np.tile(np.array([0, 0, 1], np.float32), (2, 1)), np.zeros((2, n_b - 1), np.float32))
+        use, g = np.ones(3, bool), np.ones(3)
+        for equal in (True, False):
+            self._online(p, [a[0] for a in q], use, g, equal, 1)
+            _group(p.ro, p.rr, p.c, *q, _COEF, use, g, equal, 1, np.zeros((2, 1), np.int64), np.zeros((2, 1)))
 
     def query(self, prepared: FastPrepared, features: Features, k: int,
               gamma: Mapping[str, float]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
