@@ -33,6 +33,8 @@ def test_check_plausible_with_norms_is_the_plain_check(unit, values):
     plain = _outcome(lambda: units.check_plausible(values, unit, name="x"))
     norms = units.row_norms(values)
     assert _outcome(lambda: units.check_plausible(values, unit, name="x", norms=norms)) == plain
+    sq = np.einsum("ij,ij->i", values, values)
+    assert _outcome(lambda: units.check_plausible(values, unit, name="x", sq_norms=sq)) == plain
     med = float(np.median(norms[np.isfinite(norms)]))
     lo, hi = units._PLAUSIBLE_MEDIAN_NORM[unit]
     assert (plain is None) == (lo <= med <= hi)
@@ -91,3 +93,41 @@ def test_quick_still_check_decides_like_the_full_one(scale, bias, turn):
         assert quick is None  # a still rad/s gyroscope: decided without the across-gravity computation
     if turn > 0.0:
         assert quick == full  # the turn in place keeps |w| high: the bound cannot decide, the full check does
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("rate", [50.0, 285.714])
+def test_the_block_bound_is_an_upper_bound_of_the_windowed_rest_rate(seed, rate):
+    rng = np.random.default_rng(seed)
+    n = 4000
+    g = np.abs(rng.normal(0, 0.02, (n, 3))) * rng.choice([1.0, 10.0], (n, 1), p=[0.9, 0.1])
+    a = np.tile([0.0, 0.0, units.STANDARD_GRAVITY], (n, 1)) + rng.normal(0, rng.choice([0.01, 0.5]), (n, 3))
+    blocks, w = units._acc_still_blocks(a, rate, 1.0, 0.15)
+    blocks = blocks | (rng.random(blocks.size) < 0.3)  # any pattern of rest blocks
+    mask = units._block_mask(blocks, w, n)
+    norms = np.sqrt(np.einsum("ij,ij->i", g, g))
+    exact = units._rest_rate_bound(g, mask, w, norms)
+    bound = units._block_rate_bound(norms, blocks, w)
+    assert exact <= bound * (1 + 1e-12)
+    assert bound <= 2 * exact * (1 + 1e-12) or exact == 0.0  # at most two blocks' worth
+
+
+def test_the_block_bound_of_a_non_finite_rest_block_is_no_bound():
+    norms = np.full(1000, 0.01)
+    norms[150] = np.nan
+    blocks = np.ones(10, dtype=bool)
+    assert not units._block_rate_bound(norms, blocks, 100) <= units.STILL_GYRO_MAX
+
+
+@pytest.mark.parametrize("scale", [1.0, 60.0])  # rad/s, and deg/s declared as rad/s
+def test_the_quick_still_check_decides_as_the_full_one(scale):
+    rng = np.random.default_rng(3)
+    n = 3000
+    g = rng.normal(0.004, 0.003, (n, 3)) * scale
+    a = np.tile([0.0, 0.0, units.STANDARD_GRAVITY], (n, 1)) + rng.normal(0, 0.02, (n, 3))
+    full = units.check_gyro_still(g, "rad/s", rate=100.0, acc=a, warn=False)
+    quick = units.check_gyro_still(g, "rad/s", rate=100.0, acc=a, warn=False, quick=True)
+    assert full is not None and full.looks_like_deg_s == (scale > 1)
+    assert (quick is None) == (not full.looks_like_deg_s)
+    if quick is not None:
+        assert quick == full

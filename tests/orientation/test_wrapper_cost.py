@@ -173,12 +173,15 @@ def test_the_rest_finder_decides_as_the_two_pass_std(name, rate):
 
 
 @pytest.mark.parametrize("name", list(_signals()))
-def test_row_norms_match_einsum_on_the_readers_old_layout(name):
+def test_squared_row_norms_match_einsum_on_the_readers_old_layout(name):
     x = _signals()[name]
     with np.errstate(over="ignore", invalid="ignore"):
-        want = np.sqrt(np.einsum("ij,ij->i", np.asfortranarray(x), np.asfortranarray(x)))
-    got_c, got_f = api._norms(np.ascontiguousarray(x)), api._norms(np.asfortranarray(x))
+        want = np.einsum("ij,ij->i", np.asfortranarray(x), np.asfortranarray(x))
+    got_c, got_f = api._sq_norms(np.ascontiguousarray(x)), api._sq_norms(np.asfortranarray(x))
     assert np.array_equal(got_c, got_f, equal_nan=True)
-    safe = np.isfinite(want) & (want > 1e-145) & (want < 1e145)
-    assert np.array_equal(got_c[safe], want[safe])
-    assert np.allclose(got_c[~safe], units.row_norms(x[~safe]), equal_nan=True)
+    assert np.array_equal(np.isfinite(got_c), np.isfinite(want))
+    safe = np.isfinite(want)
+    assert np.allclose(got_c[safe], want[safe], rtol=1e-15, atol=0)
+    # an overflowing square is inf, beyond every limit: the norm itself would be beyond too
+    huge = ~np.isfinite(got_c) & np.all(np.isfinite(x), axis=1)
+    assert np.all(units.row_norms(x[huge]) > max(units.PHYSICAL_MAX.values()))

@@ -193,18 +193,27 @@ _PLAUSIBLE_MEDIAN_NORM: dict[str, tuple[float, float]] = {
 
 
 def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal",
-                    norms: ArrayLike | None = None) -> None:
+                    norms: ArrayLike | None = None, sq_norms: ArrayLike | None = None) -> None:
     """Raise :class:`UnitError` if the median norm of ``values`` (shape ``(n, 3)``) contradicts ``unit``.
 
     Used at the boundary of algorithms that need SI input (e.g. an accelerometer in g declared as m/s^2 has a
-    median norm near 1, not 9.81). Units without a known plausible range are not checked. ``norms``: the row norms
-    of ``values`` when the caller has them already (``values`` in an SI unit then), so they are not computed twice.
+    median norm near 1, not 9.81). Units without a known plausible range are not checked. ``norms`` (or
+    ``sq_norms``, their squares): the row norms of ``values`` when the caller has them already (``values`` in an SI
+    unit then), so they are not computed twice; the median of the squares is the square of the median.
     """
     u = normalize_unit(unit)
     si = si_unit_of(u)
     if si not in _PLAUSIBLE_MEDIAN_NORM:
         return
-    if norms is None or u != si:
+    power = 1
+    if sq_norms is not None and u == si:
+        norms, power = np.asarray(sq_norms, dtype=np.float64), 2
+        if not np.isfinite(norms.max()):  # a NaN/inf entry or an overflowing square: those rows' norms exactly
+            odd = ~np.isfinite(norms)
+            norms = np.sqrt(norms)
+            norms[odd] = row_norms(np.asarray(values, dtype=np.float64)[odd])
+            power = 1
+    elif norms is None or u != si:
         arr = convert(values, u, si)
         if arr.ndim != 2 or arr.shape[0] == 0:
             return
@@ -217,9 +226,12 @@ def check_plausible(values: ArrayLike, unit: str, *, name: str = "signal",
         return
     lo, hi = _PLAUSIBLE_MEDIAN_NORM[si]
     half = norms.size // 2
-    if np.count_nonzero(norms <= hi) > half and np.count_nonzero(norms >= lo) > half:
+    # squares: compared with the squared bounds narrowed by 1e-12, so that rounding can only send a borderline case
+    # to the exact median below, never accept one
+    top, bottom = (hi, lo) if power == 1 else (hi * hi * (1 - 1e-12), lo * lo * (1 + 1e-12))
+    if np.count_nonzero(norms <= top) > half and np.count_nonzero(norms >= bottom) > half:
         return  # more than half on each side of the range: the median is inside (no sort needed)
-    med = float(np.median(norms))
+    med = float(np.median(norms if power == 1 else np.sqrt(norms)))  # of the norms: for even n, not of the squares
     if not lo <= med <= hi:
         hint = {
             "m/s^2": "an accelerometer in g must be declared 'g' (or converted with to_si)",
@@ -312,15 +324,16 @@ class GyroStillCheck(ResultMixin):
     message: str | None = None
 
 
-def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: float) -> NDArray[np.bool_]:
-    """Samples in blocks of ``window_s`` where every accelerometer axis varies by less than ``acc_std`` m/s^2 and
-    the mean is within 2 m/s^2 of g: rest, judged without the gyroscope (whose unit is the question)."""
+def _acc_still_blocks(acc: NDArray[np.float64], rate: float, window_s: float,
+                      acc_std: float) -> tuple[NDArray[np.bool_], int]:
+    """Rest per block of ``w`` samples (``w`` from ``window_s``), ``(n // w,)`` bool, and ``w``: every accelerometer
+    axis varies by less than ``acc_std`` m/s^2 and the mean is within 2 m/s^2 of g; judged without the gyroscope
+    (whose unit is the question)."""
     n = acc.shape[0]
     w = max(5, round(min(window_s * rate, n + 1)))
     nb = n // w
-    still = np.zeros(n, dtype=bool)
     if nb == 0:
-        return still
+        return np.zeros(0, dtype=bool), w
     used = acc[: nb * w]
     weights = np.full(w, 1.0 / w)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -334,8 +347,33 @@ def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: 
         # a block with a NaN or inf entry has a NaN or inf std or mean: neither quiet nor near g
         quiet = np.all(std < acc_std, axis=1)
         near_g = np.abs(row_norms(mean) - STANDARD_GRAVITY) < 2.0
-    still[: nb * w] = np.repeat(quiet & near_g, w)
+    return quiet & near_g, w
+
+
+def _block_mask(blocks: NDArray[np.bool_], w: int, n: int) -> NDArray[np.bool_]:
+    """The ``(n,)`` sample mask of per-block flags (blocks of ``w`` samples; the last partial block: False)."""
+    still = np.zeros(n, dtype=bool)
+    still[: blocks.size * w] = np.repeat(blocks, w)
     return still
+
+
+def _acc_still(acc: NDArray[np.float64], rate: float, window_s: float, acc_std: float) -> NDArray[np.bool_]:
+    """Samples in the rest blocks of :func:`_acc_still_blocks`, ``(n,)`` bool."""
+    blocks, w = _acc_still_blocks(acc, rate, window_s, acc_std)
+    return _block_mask(blocks, w, acc.shape[0])
+
+
+def _block_rate_bound(norms: NDArray[np.float64], blocks: NDArray[np.bool_], w: int) -> float:
+    """A cheap upper bound of :func:`_rest_rate_bound` for a rest mask made of whole blocks of ``w`` samples
+    (``blocks``, as :func:`_acc_still_blocks` gives): a window of ``w`` samples inside a run of rest blocks covers
+    parts of at most two neighbouring blocks, so its mean ``|ω|`` is at most the sum of their two block means
+    (NaN, so no bound, when a rest block has a non-finite norm). About 10x cheaper than the exact windowed maximum."""
+    if not blocks.any():
+        return 0.0
+    mean = norms[: blocks.size * w].reshape(blocks.size, w).sum(axis=1) / w
+    rest = np.where(blocks, mean, 0.0)
+    pair = rest[:-1] + rest[1:]  # a neighbour outside the rest contributes 0: the window stays in one block then
+    return float(max(rest.max(), pair.max() if pair.size else 0.0))
 
 
 def _across_gravity(g: NDArray[np.float64], a: NDArray[np.float64], window_s: float,
@@ -466,7 +504,13 @@ def check_gyro_still(
         if mask.shape[0] != g.shape[0]:
             raise ValidationError(f"still has {mask.shape[0]} samples, {name} has {g.shape[0]}")
     else:
-        mask = _acc_still(a, float(rate), window_s, acc_std)
+        blocks, w_blocks = _acc_still_blocks(a, float(rate), window_s, acc_std)
+        if quick:
+            nrm = (np.sqrt(np.einsum("ij,ij->i", g, g)) if gyr_norms is None
+                   else np.asarray(gyr_norms, dtype=np.float64))
+            if _block_rate_bound(nrm, blocks, w_blocks) * (1.0 + 1e-6) <= STILL_GYRO_MAX:  # NaN fails: exact below
+                return None
+        mask = _block_mask(blocks, w_blocks, g.shape[0])
     w = max(5, round(min(window_s * rate, g.shape[0] + 1)))
     if quick and _rest_rate_bound(g, mask, w, gyr_norms) * (1.0 + 1e-6) <= STILL_GYRO_MAX:
         return None

@@ -52,7 +52,7 @@ from inertia.core.errors import InertiaWarning, ValidationError
 from inertia.core.masks import runs
 from inertia.core.results import ResultMixin
 from inertia.core.stream import Channel, SensorStream
-from inertia.core.units import PHYSICAL_MAX, check_gyro_still, check_plausible, row_norms
+from inertia.core.units import PHYSICAL_MAX, check_gyro_still, check_plausible
 from inertia.orientation._params import MethodParams, Param, check_params, check_rate
 from inertia.orientation.methods._result import BatchResult
 from inertia.orientation.registry import REGISTRY, OrientationMethod, get_method
@@ -96,30 +96,33 @@ def _find_sensor(stream: SensorStream, sensor: str | None) -> str:
 class _Input:
     """One input channel in SI: ``data`` (n, 3) float64 as given, ``c`` the same C-contiguous (what vqf needs; the
     checks run on ``data``, whose layout, often the reader's column-major one, suits them), its ``unit`` and its
-    row norms (computed once)."""
+    squared row norms ``sq`` (computed once; NaN for a row with a NaN, inf for a non-finite or overflowing row).
+
+    The checks compare squared norms with squared limits, which needs no square root and no overflow-safe norm:
+    a finite row whose square overflows is beyond every limit of :data:`PHYSICAL_MAX` (all below 1e150) either way.
+    Only the gyroscope's norms themselves are needed (the rest-rate bound), as ``norms``."""
 
     name: str
     data: NDArray[np.float64]
     unit: str
-    norms: NDArray[np.float64]
+    sq: NDArray[np.float64]
     c: NDArray[np.float64]
 
+    @property
+    def norms(self) -> NDArray[np.float64]:
+        """Row norms (NaN/inf where ``sq`` is): the square root of ``sq`` (rows under 1e-154 underflow to 0)."""
+        return np.sqrt(self.sq)
 
-def _norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Row norms of ``x`` (n, 3): the plain sum of squares where it is safe, :func:`row_norms` (no overflow or
-    underflow) for the few rows where it is not (NaN/inf, huge or tiny values)."""
-    # squares in one contiguous pass, then summed column by column in the order (x0² + x1²) + x2²: three times
-    # faster than squaring strided columns (and than einsum over the short rows of a C-contiguous channel), and the
-    # same sums whatever the layout
-    with np.errstate(over="ignore"):  # a huge row overflows to inf here: row_norms below gives its norm
+
+def _sq_norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Squared row norms of ``x`` (n, 3), summed in the order (x0² + x1²) + x2²: squares in one contiguous pass,
+    then columns added, three times faster than squaring strided columns (and than einsum over the short rows of a
+    C-contiguous channel), and the same sums whatever the layout."""
+    with np.errstate(over="ignore", invalid="ignore"):  # a huge row overflows to inf: beyond every limit anyway
         y = np.square(x)
         sq = y[:, 0] + y[:, 1]
         sq += y[:, 2]
-    out = np.sqrt(sq)
-    if sq.size and not (sq.min() > 1e-290 and sq.max() < 1e290):  # NaN fails both
-        odd = ~((sq > 1e-290) & (sq < 1e290))
-        out[odd] = row_norms(x[odd])
-    return out
+    return sq
 
 
 def _inputs(stream: SensorStream, sensor: str, need_gyr: bool, use_mag: bool) -> dict[str, _Input]:
@@ -140,9 +143,9 @@ def _inputs(stream: SensorStream, sensor: str, need_gyr: bool, use_mag: bool) ->
         if unit is not None and ch.unit != unit:
             raise ValidationError(f"{name} has unit {ch.unit!r}; expected {unit!r} (or one convertible to it)")
         x = np.asarray(ch.data, dtype=np.float64)
-        norms = _norms(x)
-        check_plausible(x, ch.unit, name=name, norms=norms)
-        out[q] = _Input(name, x, ch.unit, norms, np.ascontiguousarray(x))
+        sq = _sq_norms(x)
+        check_plausible(x, ch.unit, name=name, sq_norms=sq)
+        out[q] = _Input(name, x, ch.unit, sq, np.ascontiguousarray(x))
     return out
 
 
@@ -218,13 +221,14 @@ def _scan(ins: dict[str, _Input], n: int, sensor: str) -> tuple[NDArray[np.bool_
     notes: list[str] = []
     for q, x in ins.items():
         lim = PHYSICAL_MAX.get(x.unit, np.inf)
-        if x.norms.max() <= lim:  # the common case: every row finite and plausible (a NaN fails the comparison)
+        lim2 = lim * lim
+        if x.sq.max() <= lim2:  # the common case: every row finite and plausible (a NaN fails the comparison)
             continue
-        odd = ~np.isfinite(x.norms)  # a non-finite entry, or a finite row whose norm overflows (implausible then)
+        odd = ~np.isfinite(x.sq)  # a non-finite entry, or a finite row whose square overflows (implausible then)
         nf = np.zeros(n, dtype=bool)
         if odd.any():
             nf[odd] = ~np.all(np.isfinite(x.data[odd]), axis=1)
-        ip = (x.norms > lim) & ~nf
+        ip = (x.sq > lim2) & ~nf
         nonfinite |= nf
         implausible |= ip
         if nf.any():
@@ -242,9 +246,10 @@ def _check_steps(m: OrientationMethod, p: MethodParams, gyr: _Input | None, bad:
                  rate: float) -> None:
     """Refuse a rate at which a typical sample turns by more than half a turn (pi rad): no filter integrates that."""
     if gyr is not None:
-        norms = gyr.norms if not bad.any() else gyr.norms[~bad]
-        if norms.size and not np.count_nonzero(norms <= 0.5 * np.pi * rate) > norms.size // 2:  # else surely fine
-            turn = float(np.median(norms)) / rate
+        sq = gyr.sq if not bad.any() else gyr.sq[~bad]
+        half_turn = 0.5 * np.pi * rate
+        if sq.size and not np.count_nonzero(sq <= half_turn * half_turn) > sq.size // 2:  # else surely fine
+            turn = float(np.sqrt(np.median(sq))) / rate
             if not turn <= np.pi:
                 raise ValidationError(
                     f"at {rate:g} Hz the gyroscope turns by a median {turn:.3g} rad between two samples (more than "
@@ -306,6 +311,8 @@ _ONES4 = np.ones(4)
 def _nan_rows(q: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Rows of ``q`` (n, 4) with a non-finite entry: from the row sums (one matrix-vector product, far faster than
     a reduction along the short axis), checked entry by entry only where a sum is not finite."""
+    if np.isfinite(np.sum(q)):  # the common case, one pairwise sum: no NaN or inf entry (their sum is not finite)
+        return np.zeros(q.shape[0], dtype=bool)
     odd = ~np.isfinite(q @ _ONES4)
     if odd.any():
         odd[odd] = ~np.all(np.isfinite(q[odd]), axis=1)
@@ -354,7 +361,7 @@ def run_batch(
         a = np.asarray(x, dtype=np.float64)
         if a.ndim != 2 or a.shape[1:] != (3,):
             raise ValidationError(f"{method}: {q} must have shape (n, 3), got {a.shape}")
-        ins[q] = _Input(f"{name}.{q}", a, unit, _norms(a), np.ascontiguousarray(a))
+        ins[q] = _Input(f"{name}.{q}", a, unit, _sq_norms(a), np.ascontiguousarray(a))
     if m.needs_gyr and "gyr" not in ins:
         raise ValidationError(f"{method} needs gyr (rad/s)")
     n = ins["acc"].data.shape[0]
