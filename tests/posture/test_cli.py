@@ -55,6 +55,10 @@ def test_the_cli_chain_train_run_evaluate(folder, tmp_path, capsys):
         assert k in rep
     for k in ("radio_only", "hybrid"):
         assert {"average_pe_cm", "deterministic", "probabilistic"} <= set(rep[k])
-    assert rep["fusion"]["average_pe_cm"] > 0 and len(rep["fusion"]["params"]) == 2  # one choice per fold
+    fus = rep["fusion"]
+    assert fus["chosen_variant"] in ("filter", "smoother") and fus["average_pe_cm"] == fus[fus["chosen_variant"]][
+        "average_pe_cm"]
+    assert fus["filter"]["online"] and not fus["smoother"]["online"]
+    assert all(len(fus[v]["params"]) == 2 for v in ("filter", "smoother"))  # one choice per fold
     code, _, err = run_main(capsys, "posture", "train", "--data", str(tmp_path), "--out", str(tmp_path / "x.json"))
     assert code != 0 and "no <user>_training.npz" in err

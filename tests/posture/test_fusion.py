@@ -51,3 +51,20 @@ def test_gyro_aided_fusion_beats_the_raw_radio_and_rejects_outliers():
     assert st.n_rejected >= 10
     with pytest.raises(ValidationError):
         FusionParams(gate=0.0)
+
+
+def test_smoother_ends_where_the_filter_ends_and_beats_it_on_noisy_radio():
+    from inertia.posture._smoother import smooth_fusion
+
+    t, acc, gyr, _, truth, lengths, dist = _arm(seed=2)
+    noisy = truth + np.random.default_rng(5).normal(0, 0.08, truth.shape)
+    p = FusionParams(sigma_radio_m=0.08)
+    filt, _, _ = run_fusion(t, acc, gyr, noisy, lengths, dist, p)
+    smooth, sj = smooth_fusion(t, acc, gyr, noisy, lengths, dist, p)
+    np.testing.assert_allclose(smooth[-1, 0], filt[-1, 0], atol=1e-12)  # RTS: the last state is the filter's
+    np.testing.assert_allclose(sj[:, 0], 0.0)
+    e_f = np.linalg.norm(filt - truth, axis=-1).mean()
+    e_s = np.linalg.norm(smooth - truth, axis=-1).mean()
+    assert e_s < 0.8 * e_f
+    with pytest.raises(ValidationError, match="per segment"):
+        smooth_fusion(t, acc, gyr, noisy, lengths[:1], dist, p)

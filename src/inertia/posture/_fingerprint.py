@@ -5,7 +5,9 @@
   (the usual WiFi baseline, e.g. UJIIndoorLoc's published 1-NN).
 - :class:`KNNFingerprint`: the ``k`` fingerprints closest to the online vector (Euclidean, Manhattan, or the
   Sørensen/Bray-Curtis distance often best on WiFi RSS) interpolated with Shepard weights
-  ``w_i = 1 / (d_i^p_s + 0.0001)`` (eqs. 2.1-2.2).
+  ``w_i = 1 / (d_i^p_s + 0.0001)`` (eqs. 2.1-2.2). ``zone_first=True`` makes it hierarchical (a common WiFi
+  practice, e.g. building and floor first): the zone is the Shepard-weighted vote of the k nearest fingerprints,
+  and the position is interpolated from the k nearest fingerprints *of that zone*.
 - :class:`ProbabilisticKNN`: per trained position and anchor, the RSS PMF by the histogram method (bin width
   ``bin_db``, a floor ``pmf_floor`` for values never seen at that position, so that one unseen value does not
   zero a posterior); Bayes posteriors with uniform priors ``1/L`` (eq. 2.4); the ``k`` positions of largest
@@ -28,7 +30,8 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from inertia.core.errors import ValidationError
 
-__all__ = ["METRICS", "KNNFingerprint", "ProbabilisticKNN", "group_positions", "shepard_weights"]
+__all__ = ["METRICS", "KNNFingerprint", "ProbabilisticKNN", "group_positions", "shepard_weights", "sorted_neighbours",
+           "vote"]
 
 METRICS = {"euclidean": "euclidean", "manhattan": "cityblock", "sorensen": "braycurtis"}
 """Our distance names -> scipy's ``cdist`` names."""
@@ -41,6 +44,23 @@ def shepard_weights(d: ArrayLike, p_s: float) -> NDArray[np.float64]:
     (eq. 2.1's ``w_i / Σ w_j``)."""
     w = 1.0 / (np.asarray(d, dtype=np.float64) ** p_s + 1e-4)
     return w / w.sum(axis=-1, keepdims=True)
+
+
+def sorted_neighbours(D: NDArray[np.float64], k: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """The ``k`` smallest entries of each row of ``D``, nearest first (ties: lower index first), and their
+    columns; ``inf`` entries are never chosen before finite ones."""
+    k = min(k, D.shape[1])
+    part = np.argpartition(D, k - 1, axis=1)[:, :k] if k < D.shape[1] else np.tile(np.arange(k), (len(D), 1))
+    pd = np.take_along_axis(D, part, axis=1)
+    order = np.lexsort((part, pd), axis=1)
+    return np.take_along_axis(pd, order, axis=1), np.take_along_axis(part, order, axis=1)
+
+
+def vote(labels: NDArray[np.int64], idx: NDArray[np.intp], w: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Weighted majority of the neighbours' ``labels`` (ties: the nearest neighbour's label)."""
+    lab = labels[idx]
+    score = np.stack([(w * (lab == lab[:, [j]])).sum(axis=1) for j in range(lab.shape[1])], axis=1)
+    return lab[np.arange(len(lab)), np.argmax(score, axis=1)]
 
 
 def group_positions(y: NDArray[np.float64], groups: ArrayLike | None) -> tuple[NDArray[np.intp], int]:
@@ -117,26 +137,33 @@ class KNNFingerprint(_FingerprintBase):
         ``"mean"``: one fingerprint per trained position (mean vector); ``"rows"``: every training row.
     missing_dbm : float
         RSS that stands for "not heard" (NaN in ``X``), dBm.
+    zone_first : bool
+        Vote the zone (``zones`` at fit) among the k nearest first, then interpolate within that zone.
 
     Attributes
     ----------
     fingerprints_ : ``(L, n_used_anchors)`` radio map (dBm). positions_ : ``(L, n_dims)`` fingerprint positions (m).
+    zones_ : ``(L,)`` integer zone of each fingerprint (``zones`` at fit; all 0 without).
     columns_ : used columns of ``X``. n_features_in_ : columns of ``X`` at fit.
     """
 
     def __init__(self, k: int = 3, p_s: float = 1.0, metric: str = "euclidean", anchors: list[int] | None = None,
-                 radio_map: str = "mean", missing_dbm: float = -100.0) -> None:
+                 radio_map: str = "mean", missing_dbm: float = -100.0, zone_first: bool = False) -> None:
         self.k = k
         self.p_s = p_s
         self.metric = metric
         self.anchors = anchors
         self.radio_map = radio_map
         self.missing_dbm = missing_dbm
+        self.zone_first = zone_first
 
-    def fit(self, X: ArrayLike, y: ArrayLike, groups: ArrayLike | None = None) -> KNNFingerprint:
+    def fit(self, X: ArrayLike, y: ArrayLike, groups: ArrayLike | None = None,
+            zones: ArrayLike | None = None) -> KNNFingerprint:
         """Build the radio map from training fingerprint vectors ``X`` (dBm) at positions ``y`` (m).
 
         ``groups`` (optional, one label per row) names each row's trained position; default: its distinct ``y``.
+        ``zones`` (optional, one integer per row, e.g. ``building * 10 + floor``): needed by ``zone_first``; with
+        ``radio_map="mean"`` a trained position takes the zone of its first row.
         """
         self._check_common()
         if self.metric not in METRICS:
@@ -145,17 +172,32 @@ class KNNFingerprint(_FingerprintBase):
             raise ValidationError(f"p_s must be > 0, got {self.p_s!r}")
         if self.radio_map not in ("mean", "rows"):
             raise ValidationError(f"radio_map must be 'mean' or 'rows', got {self.radio_map!r}")
+        if self.zone_first not in (True, False):
+            raise ValidationError(f"zone_first must be True or False, got {self.zone_first!r}")
+        if self.zone_first and zones is None:
+            raise ValidationError("zone_first=True needs zones at fit (one integer zone per training row)")
         Xa, ya = self._prep(X, y, reset=True)
         self.columns_ = self._columns(Xa.shape[1])
         self.y_1d_ = ya.ndim == 1
         y2 = ya.reshape(len(ya), -1).astype(np.float64)
+        z = np.zeros(len(Xa), dtype=np.int64) if zones is None else np.asarray(zones).reshape(-1)
+        if z.shape != (len(Xa),) or not np.issubdtype(z.dtype, np.integer):
+            raise ValidationError(f"zones must be one integer per row of X ({len(Xa)}), got shape {z.shape}")
         if self.radio_map == "rows":
             self.fingerprints_, self.positions_ = Xa[:, self.columns_].copy(), y2.copy()
+            self.zones_ = z.astype(np.int64)
         else:
             inv, n = group_positions(y2, groups)
             self.fingerprints_ = _mean_by(Xa[:, self.columns_], inv, n)
             self.positions_ = _mean_by(y2, inv, n)
+            first = np.full(n, -1, dtype=np.intp)
+            first[inv[::-1]] = np.arange(len(inv))[::-1]
+            self.zones_ = z[first].astype(np.int64)
         return self
+
+    def _distances(self, Xa: NDArray[np.float64]) -> NDArray[np.float64]:
+        d = cdist(Xa, self.fingerprints_, METRICS[self.metric])
+        return np.nan_to_num(d, nan=0.0)  # Bray-Curtis of two all-zero vectors: identical
 
     def kneighbors(self, X: ArrayLike, n_neighbors: int | None = None) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
         """Distances ``(n, k)`` and radio-map indices ``(n, k)`` of the ``n_neighbors`` closest fingerprints,
@@ -166,18 +208,37 @@ class KNNFingerprint(_FingerprintBase):
         dist = np.empty((len(Xa), k))
         idx = np.empty((len(Xa), k), dtype=np.intp)
         for s in range(0, len(Xa), _CHUNK):
-            d = cdist(Xa[s:s + _CHUNK], self.fingerprints_, METRICS[self.metric])
-            d = np.nan_to_num(d, nan=0.0)  # Bray-Curtis of two all-zero vectors: identical
-            part = np.argpartition(d, k - 1, axis=1)[:, :k] if k < d.shape[1] else np.tile(np.arange(k), (len(d), 1))
-            pd = np.take_along_axis(d, part, axis=1)
-            order = np.lexsort((part, pd), axis=1)
-            idx[s:s + _CHUNK] = np.take_along_axis(part, order, axis=1)
-            dist[s:s + _CHUNK] = np.take_along_axis(pd, order, axis=1)
+            dist[s:s + _CHUNK], idx[s:s + _CHUNK] = sorted_neighbours(self._distances(Xa[s:s + _CHUNK]), k)
         return dist, idx
+
+    def _zone_neighbours(self, X: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.intp]]:
+        """Voted zone ``(n,)`` and the distances / indices ``(n, k)`` of the neighbours the position uses."""
+        check_is_fitted(self, "fingerprints_")
+        Xa = self._prep(X)
+        k = min(int(self.k), len(self.fingerprints_))
+        zone = np.empty(len(Xa), dtype=np.int64)
+        dist, idx = np.empty((len(Xa), k)), np.empty((len(Xa), k), dtype=np.intp)
+        for s in range(0, len(Xa), _CHUNK):
+            D = self._distances(Xa[s:s + _CHUNK])
+            d, i = sorted_neighbours(D, k)
+            z = vote(self.zones_, i, shepard_weights(d, self.p_s))
+            if self.zone_first:
+                d, i = sorted_neighbours(np.where(self.zones_[None, :] == z[:, None], D, np.inf), k)
+                i = np.where(np.isfinite(d), i, i[:, :1])  # a zone smaller than k: repeat its nearest
+                d = np.where(np.isfinite(d), d, d[:, :1])
+            zone[s:s + _CHUNK], dist[s:s + _CHUNK], idx[s:s + _CHUNK] = z, d, i
+        return zone, dist, idx
+
+    def predict_zone(self, X: ArrayLike) -> NDArray[np.int64]:
+        """``(n,)`` zone of each row: the Shepard-weighted vote of its k nearest fingerprints' ``zones_``."""
+        return self._zone_neighbours(X)[0]
 
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """Positions (m), ``(n,)`` or ``(n, n_dims)`` as ``y`` at fit (eq. 2.1)."""
-        dist, idx = self.kneighbors(X)
+        if self.zone_first:
+            _, dist, idx = self._zone_neighbours(X)
+        else:
+            dist, idx = self.kneighbors(X)
         return self._interpolate(idx, shepard_weights(dist, self.p_s))
 
 

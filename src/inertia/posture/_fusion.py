@@ -21,6 +21,7 @@ The distal joint of segment j is the proximal joint of segment j+1, as in eqs. 2
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +32,7 @@ from inertia.core.results import ResultMixin
 from inertia.posture._chain import direction
 from inertia.posture.features import G
 
-__all__ = ["ArmFusionFilter", "FusionParams", "FusionState", "run_fusion"]
+__all__ = ["ArmFusionFilter", "FusionParams", "FusionState", "SegmentStep", "run_fusion", "segment_step"]
 
 
 @dataclass(frozen=True)
@@ -102,60 +103,110 @@ class ArmFusionFilter:
         """One packet: ``acc``/``gyr`` ``(n_segments, 3)`` (m/s², rad/s, sensor frames), ``radio``
         ``(n_segments, 3)`` radio positions (m; NaN rows: no radio). Returns device positions and joints
         (``(n_segments, 3)``, ``(n_segments + 1, 3)``, m)."""
-        p = self.params
         x, P = self._state.x.copy(), self._state.P.copy()
         rejected = self._state.n_rejected
         streak = self._state.streak.copy()
-        norm = np.linalg.norm(acc, axis=1)
-        pitch_meas = np.arcsin(np.clip(acc[:, 0] / norm, -1, 1))
-        roll = np.arctan2(acc[:, 1], acc[:, 2])
         joints = np.empty((len(self.lengths) + 1, 3))
         joints[0] = self.origin
         sensors = np.empty((len(self.lengths), 3))
         for j in range(len(self.lengths)):
-            a = joints[j]
-            d = radio[j] - a
-            psi_meas = np.arctan2(d[1], d[0]) if np.all(np.isfinite(d)) else np.nan
-            if not self._state.initialised:
-                x[j] = [psi_meas if np.isfinite(psi_meas) else 0.0, pitch_meas[j]]
-            else:
-                c, s = np.cos(roll[j]), np.sin(roll[j])
-                wy = c * gyr[j, 1] - s * gyr[j, 2]
-                wz = s * gyr[j, 1] + c * gyr[j, 2]
-                ct = max(np.cos(x[j, 1]), 0.1)
-                F = np.array([[1.0, dt * wz * np.sin(x[j, 1]) / ct ** 2], [0.0, 1.0]])
-                x[j] = [x[j, 0] + dt * wz / ct, np.clip(x[j, 1] - dt * wy, -np.pi / 2, np.pi / 2)]
-                q = (p.gyro_noise_rad_s ** 2) * dt
-                P[j] = F @ P[j] @ F.T + np.diag([q / ct ** 2, q])
-            r_pitch = p.sigma_pitch_rad ** 2 * (1 + ((norm[j] - G) / p.xi_m_s2) ** 2)
-            horiz = max(self.dist[j] * np.cos(x[j, 1]), 0.02)
-            r_psi = (p.sigma_radio_m / horiz) ** 2
-            for i, (z, r) in enumerate(((psi_meas, r_psi), (pitch_meas[j], r_pitch))):
-                if not np.isfinite(z):
-                    continue
-                nu = float(_wrap(z - x[j, i])) if i == 0 else z - x[j, i]
-                S = P[j, i, i] + r
-                if self._state.initialised and nu * nu > p.gate ** 2 * S:
-                    streak[j, i] += 1
-                    if streak[j, i] <= p.max_rejections:
-                        rejected += 1
-                        continue
-                    x[j, i] = z  # persistent disagreement: the state was wrong, not the measurement
-                    P[j, i, :] = P[j, :, i] = 0.0
-                    P[j, i, i] = r
-                    streak[j, i] = 0
-                    continue
-                streak[j, i] = 0
-                K = P[j][:, i] / S
-                x[j] = x[j] + K * nu
-                P[j] = P[j] - np.outer(K, P[j][i])
-            x[j, 0] = _wrap(x[j, 0])
-            x[j, 1] = np.clip(x[j, 1], -np.pi / 2, np.pi / 2)
+            st = segment_step(x[j], P[j], streak[j], dt, acc[j], gyr[j], radio[j], joints[j], self.dist[j],
+                              self.params, self._state.initialised)
+            x[j], P[j], streak[j] = st.x, st.P, st.streak
+            rejected += st.n_rejected
             u = direction(x[j, 0], x[j, 1])
-            sensors[j] = a + self.dist[j] * u
-            joints[j + 1] = a + self.lengths[j] * u
+            sensors[j] = joints[j] + self.dist[j] * u
+            joints[j + 1] = joints[j] + self.lengths[j] * u
         self._state = FusionState(x, P, True, rejected, streak)
         return sensors, joints
+
+
+@dataclass(frozen=True)
+class SegmentStep:
+    """One segment's filter step: posterior ``x`` ``(2,)`` / ``P`` ``(2, 2)``, ``streak`` ``(2,)``, updates
+    rejected in this step, and the prediction's Jacobian ``F`` and prior ``x_pred`` / ``P_pred`` (for smoothing)."""
+
+    x: NDArray[np.float64]
+    P: NDArray[np.float64]
+    streak: NDArray[np.int64]
+    n_rejected: int
+    F: NDArray[np.float64]
+    x_pred: NDArray[np.float64]
+    P_pred: NDArray[np.float64]
+
+
+def segment_step(x: NDArray[np.float64], P: NDArray[np.float64], streak: NDArray[np.int64], dt: float,
+                 acc: NDArray[np.float64], gyr: NDArray[np.float64], radio: NDArray[np.float64],
+                 proximal: NDArray[np.float64], dist: float, p: FusionParams, initialised: bool) -> SegmentStep:
+    """The module docstring's predict / pitch update / heading update / gating for one segment and packet
+    (``acc``, ``gyr`` ``(3,)`` m/s², rad/s; ``radio`` ``(3,)`` m or NaN; ``proximal`` joint ``(3,)`` m)."""
+    # scalar arithmetic (math, not numpy): this runs once per segment and packet
+    x0, x1 = float(x[0]), float(x[1])
+    p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+    s0, s1 = int(streak[0]), int(streak[1])
+    rejected = 0
+    ax, ay, az = float(acc[0]), float(acc[1]), float(acc[2])
+    norm = math.sqrt(ax * ax + ay * ay + az * az)
+    pitch_meas = math.asin(min(max(ax / norm, -1.0), 1.0)) if norm > 0 else math.nan
+    dx, dy = float(radio[0] - proximal[0]), float(radio[1] - proximal[1])
+    psi_meas = math.atan2(dy, dx) if math.isfinite(dx) and math.isfinite(dy) and math.isfinite(
+        float(radio[2])) else math.nan
+    f01 = 0.0
+    if not initialised:
+        x0, x1 = (psi_meas if math.isfinite(psi_meas) else 0.0), pitch_meas
+    else:
+        roll = math.atan2(ay, az)
+        c, s = math.cos(roll), math.sin(roll)
+        wy = c * float(gyr[1]) - s * float(gyr[2])
+        wz = s * float(gyr[1]) + c * float(gyr[2])
+        ct = max(math.cos(x1), 0.1)
+        f01 = dt * wz * math.sin(x1) / ct ** 2
+        x0, x1 = x0 + dt * wz / ct, min(max(x1 - dt * wy, -math.pi / 2), math.pi / 2)
+        q = (p.gyro_noise_rad_s ** 2) * dt
+        # F P F^T + diag(q / ct², q) with F = [[1, f01], [0, 1]]
+        p00, p01, p11 = p00 + 2 * f01 * p01 + f01 * f01 * p11 + q / ct ** 2, p01 + f01 * p11, p11 + q
+    F = np.array([[1.0, f01], [0.0, 1.0]])
+    x_pred, P_pred = np.array([x0, x1]), np.array([[p00, p01], [p01, p11]])
+    r_pitch = p.sigma_pitch_rad ** 2 * (1 + ((norm - G) / p.xi_m_s2) ** 2)
+    horiz = max(dist * math.cos(x1), 0.02)
+    r_psi = (p.sigma_radio_m / horiz) ** 2
+    for i, z, r in ((0, psi_meas, r_psi), (1, pitch_meas, r_pitch)):
+        if not math.isfinite(z):
+            continue
+        xi = x0 if i == 0 else x1
+        nu = float(_wrap(z - xi)) if i == 0 else z - xi
+        pii = p00 if i == 0 else p11
+        S = pii + r
+        if initialised and nu * nu > p.gate ** 2 * S:
+            if i == 0:
+                s0 += 1
+                streak_i = s0
+            else:
+                s1 += 1
+                streak_i = s1
+            if streak_i <= p.max_rejections:
+                rejected += 1
+                continue
+            # persistent disagreement: the state was wrong, not the measurement
+            if i == 0:
+                x0, p00, p01, s0 = z, r, 0.0, 0
+            else:
+                x1, p11, p01, s1 = z, r, 0.0, 0
+            continue
+        if i == 0:
+            s0 = 0
+            k0, k1 = p00 / S, p01 / S
+            x0, x1 = x0 + k0 * nu, x1 + k1 * nu
+            p00, p01, p11 = p00 - k0 * p00, p01 - k0 * p01, p11 - k1 * p01
+        else:
+            s1 = 0
+            k0, k1 = p01 / S, p11 / S
+            x0, x1 = x0 + k0 * nu, x1 + k1 * nu
+            p00, p01, p11 = p00 - k0 * p01, p01 - k0 * p11, p11 - k1 * p11
+    x = np.array([float(_wrap(x0)), min(max(x1, -math.pi / 2), math.pi / 2)])
+    P = np.array([[p00, p01], [p01, p11]])
+    streak = np.array([s0, s1], dtype=np.int64)
+    return SegmentStep(x, P, streak, rejected, F, x_pred, P_pred)
 
 
 def run_fusion(time: ArrayLike, acc: ArrayLike, gyr: ArrayLike, radio: ArrayLike, segment_lengths: ArrayLike,

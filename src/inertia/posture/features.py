@@ -5,8 +5,10 @@
 - :func:`magnitude_gate`: the thesis's discrimination of static from dynamic acceleration, keeping samples with
   ``|a|`` in ``[g - ξ, g + ξ]``; :func:`low_pass` its alternative (a zero-lag Butterworth filter, scipy).
 - :func:`rssi_representation`: WiFi RSS (dBm, NaN = not heard) as ``dbm`` (NaN -> floor), ``positive``
-  (``rss - floor``) or ``powed`` (``((rss - floor) / -floor) ** e``, Torres-Sospedra et al. 2015), the
-  representations the UJIIndoorLoc protocol chooses among.
+  (``rss - floor``), ``exponential`` (``exp((rss - floor) / 24) / exp(-floor / 24)``) or ``powed``
+  (``((rss - floor) / -floor) ** e``), the representations of Torres-Sospedra et al. 2015 (Expert Syst. Appl. 42,
+  9263-9278) that the UJIIndoorLoc protocol chooses among; :func:`not_heard_value` is each one's value for an
+  access point not heard.
 """
 
 from __future__ import annotations
@@ -18,12 +20,19 @@ from scipy.signal import butter, sosfiltfilt
 from inertia.core.errors import ValidationError
 from inertia.core.units import as_vectors
 
-__all__ = ["G", "REPRESENTATIONS", "low_pass", "magnitude_gate", "pitch_from_acc", "rssi_representation"]
+__all__ = ["EXPONENTIAL_ALPHA", "G", "POWED_BETA", "REPRESENTATIONS", "low_pass", "magnitude_gate", "not_heard_value",
+           "pitch_from_acc", "rssi_representation"]
 
 G = 9.80665
 """Standard gravity (m/s²)."""
 
-REPRESENTATIONS = ("dbm", "positive", "powed")
+REPRESENTATIONS = ("dbm", "positive", "exponential", "powed")
+
+EXPONENTIAL_ALPHA = 24.0
+"""Torres-Sospedra et al. (2015)'s α of the exponential representation (dB)."""
+
+POWED_BETA = float(np.e)
+"""Torres-Sospedra et al. (2015)'s β of the powed representation."""
 
 
 def _acc(acc: ArrayLike, name: str = "acc") -> NDArray[np.float64]:
@@ -72,8 +81,9 @@ def low_pass(acc: ArrayLike, rate_hz: float, cutoff_hz: float, order: int = 2) -
 def rssi_representation(rssi_dbm: ArrayLike, kind: str = "positive", floor_dbm: float = -105.0) -> NDArray[np.float64]:
     """RSS (dBm, NaN = not heard) as a finite feature matrix; readings below ``floor_dbm`` are clipped to it.
 
-    ``dbm``: NaN -> ``floor_dbm``; ``positive``: ``rss - floor_dbm`` (0 = not heard); ``powed``: positive scaled
-    to [0, 1] and raised to ``e`` (strong signals weigh more).
+    ``dbm``: NaN -> ``floor_dbm``; ``positive``: ``rss - floor_dbm`` (0 = not heard); ``exponential``:
+    ``exp(positive / α) / exp(-floor_dbm / α)`` with α = 24 dB; ``powed``: positive scaled to [0, 1] and raised to
+    β = e (both weigh strong signals more).
     """
     if kind not in REPRESENTATIONS:
         raise ValidationError(f"representation must be one of {REPRESENTATIONS}, got {kind!r}")
@@ -84,4 +94,13 @@ def rssi_representation(rssi_dbm: ArrayLike, kind: str = "positive", floor_dbm: 
     if kind == "dbm":
         return x
     pos = x - floor_dbm
-    return pos if kind == "positive" else (pos / -floor_dbm) ** np.e
+    if kind == "positive":
+        return pos
+    if kind == "exponential":
+        return np.exp((pos + floor_dbm) / EXPONENTIAL_ALPHA)
+    return (pos / -floor_dbm) ** POWED_BETA
+
+
+def not_heard_value(kind: str = "positive", floor_dbm: float = -105.0) -> float:
+    """The value :func:`rssi_representation` gives an access point not heard (every other value is larger)."""
+    return float(rssi_representation(np.array([[np.nan]]), kind, floor_dbm)[0, 0])

@@ -19,11 +19,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from inertia.core.errors import ValidationError
 from inertia.core.stream import SensorStream
 from inertia.posture._fusion import FusionParams, run_fusion
+from inertia.posture._smoother import smooth_fusion
 from inertia.posture.evaluate import Config, SessionArrays, arrays_from_sessions, evaluate_config, search
 
-__all__ = ["ACCURACY_GRID_M", "cross_user_protocol", "precision_curve", "session_arrays", "thesis_protocol"]
+__all__ = ["ACCURACY_GRID_M", "FUSION_GRID", "FUSION_VARIANTS", "cross_user_protocol", "fusion_errors",
+           "precision_curve", "session_arrays", "thesis_protocol"]
 
 ACCURACY_GRID_M = np.round(np.arange(0.0, 0.41, 0.01), 2)
 """Accuracies (m) at which fig. 2.6's precision is evaluated."""
@@ -141,13 +144,25 @@ def thesis_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str,
     return out
 
 
+FUSION_VARIANTS = {"filter": True, "smoother": False}
+"""The fusion family's variants and whether each is online (causal, packet by packet): the EKF
+(:mod:`inertia.posture._fusion`) and its offline Rauch-Tung-Striebel smoothing (:mod:`inertia.posture._smoother`)."""
+
+
 def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Config,
-                  params: FusionParams | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Per-packet errors (m) of the fusion filter for both targets, its radio inputs from ``cfg1``/``cfg2``."""
+                  params: FusionParams | None = None, variant: str = "filter"
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per-packet errors (m) of the fusion ``variant`` for both targets, its radio inputs from ``cfg1``/``cfg2``."""
     r1 = evaluate_config(s1, cfg1, "radio_only")[0]
     r2 = evaluate_config(s2, cfg2, "radio_only")[0]
-    sens, _, _ = run_fusion(s1.time, np.stack([s1.acc, s2.acc], 1), np.stack([s1.gyr, s2.gyr], 1),
-                            np.stack([r1, r2], 1), s1.segment_lengths, s1.sensor_distances, params)
+    args = (s1.time, np.stack([s1.acc, s2.acc], 1), np.stack([s1.gyr, s2.gyr], 1), np.stack([r1, r2], 1),
+            s1.segment_lengths, s1.sensor_distances, params)
+    if variant == "filter":
+        sens = run_fusion(*args)[0]
+    elif variant == "smoother":
+        sens = smooth_fusion(*args)[0]
+    else:
+        raise ValidationError(f"fusion variant must be one of {sorted(FUSION_VARIANTS)}, got {variant!r}")
     return np.linalg.norm(sens[:, 0] - s1.truth, axis=1), np.linalg.norm(sens[:, 1] - s2.truth, axis=1)
 
 
@@ -169,17 +184,20 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
                         fusion: FusionParams | None = None) -> dict[str, Any]:
     """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm).
 
-    The fusion filter takes its radio positions from the deterministic hybrid configuration chosen on the training
-    users of each fold; its noise parameters are chosen on the same training users among :data:`FUSION_GRID`
-    (around ``fusion``, default :class:`FusionParams`), never on the held-out user.
+    The fusion family takes its radio positions from the deterministic hybrid configuration chosen on the training
+    users of each fold; for each variant of :data:`FUSION_VARIANTS` (the online filter, the offline smoother) the
+    noise parameters are chosen on the same training users among :data:`FUSION_GRID` (around ``fusion``, default
+    :class:`FusionParams`), never on the held-out user; the family's headline is the variant with the lower mean PE
+    on the training users.
     """
     cands = _fusion_candidates(fusion)
-    cache: dict[tuple[Any, int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+    cache: dict[tuple[Any, int, int, str], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
-    def fusion_run(cfg1: Config, cfg2: Config, u: int, ci: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        key = ((cfg1, cfg2), u, ci)
+    def fusion_run(cfg1: Config, cfg2: Config, u: int, ci: int, var: str
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        key = ((cfg1, cfg2), u, ci, var)
         if key not in cache:
-            cache[key] = fusion_errors(S1[u], S2[u], cfg1, cfg2, cands[ci])
+            cache[key] = fusion_errors(S1[u], S2[u], cfg1, cfg2, cands[ci], var)
         return cache[key]
 
     S1, S2 = session_arrays(pairs)
@@ -187,7 +205,7 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
     dyn, sta = _groups(S1[0], "dynamic"), _groups(S1[0], "static")
     labels = S1[0].labels
     out: dict[str, Any] = {}
-    fusion_folds: list[dict[str, Any]] = []
+    fusion_folds: dict[str, list[dict[str, Any]]] = {v: [] for v in FUSION_VARIANTS}
     for mode in ("radio_only", "hybrid"):
         fam_res: dict[str, Any] = {}
         for fam in FAMILIES:
@@ -199,21 +217,24 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
                 train = [v for v in range(n) if v != u]
                 c1, c2, cfg2, pe2 = f.choose_global(train)
                 if mode == "hybrid" and fam == "deterministic":
-                    if progress:
-                        progress(f"fusion fold {u + 1}/{n}")
+                    for var in FUSION_VARIANTS:
+                        if progress:
+                            progress(f"fusion {var} fold {u + 1}/{n}")
 
-                    def train_pe(ci: int, c1: int = c1, c2: int = c2, cfg2: list[Config] = cfg2,
-                                 train: list[int] = train, cfg1: list[Config] = f.cfg1) -> float:
-                        errs = [fusion_run(cfg1[c1], cfg2[c2], v, ci) for v in train]
-                        return float(np.mean([np.mean(_mean_groups(e1, S1[v], dyn)) + np.mean(
-                            _mean_groups(e2, S2[v], dyn)) for v, (e1, e2) in zip(train, errs, strict=True)]))
+                        def train_pe(ci: int, c1: int = c1, c2: int = c2, cfg2: list[Config] = cfg2,
+                                     train: list[int] = train, cfg1: list[Config] = f.cfg1, var: str = var) -> float:
+                            errs = [fusion_run(cfg1[c1], cfg2[c2], v, ci, var) for v in train]
+                            return float(np.mean([np.mean(_mean_groups(e1, S1[v], dyn)) + np.mean(
+                                _mean_groups(e2, S2[v], dyn)) for v, (e1, e2) in zip(train, errs, strict=True)]) / 2)
 
-                    best_ci = min(range(len(cands)), key=train_pe)
-                    e1, e2 = fusion_run(f.cfg1[c1], cfg2[c2], u, best_ci)
-                    fusion_folds.append({"test_user": S1[u].user, "params": cands[best_ci].to_dict(),
-                                         "t1": _mean_groups(e1, S1[u], dyn),
-                                         "t2": _mean_groups(e2, S2[u], dyn), "s1": _mean_groups(e1, S1[u], sta),
-                                         "s2": _mean_groups(e2, S2[u], sta)})
+                        tpe = {ci: train_pe(ci) for ci in range(len(cands))}
+                        best_ci = min(tpe, key=tpe.get)
+                        e1, e2 = fusion_run(f.cfg1[c1], cfg2[c2], u, best_ci, var)
+                        fusion_folds[var].append({"test_user": S1[u].user, "params": cands[best_ci].to_dict(),
+                                                  "train_pe_cm": tpe[best_ci], "t1": _mean_groups(e1, S1[u], dyn),
+                                                  "t2": _mean_groups(e2, S2[u], dyn),
+                                                  "s1": _mean_groups(e1, S1[u], sta),
+                                                  "s2": _mean_groups(e2, S2[u], sta)})
                 folds.append({
                     "test_user": S1[u].user, "target1": {**f.cfg1[c1].as_row()}, "target2": {**cfg2[c2].as_row()},
                     "train_pe_cm": (_pe_cm(f.pe1, c1, train, dyn) + _pe_cm(pe2, c2, train, dyn)) / 2,
@@ -248,15 +269,19 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
         "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean([a["dyn"] for a in acc], 0).tolist(),
                                     strict=True)),
         "note": "no parameters: pitch with a constant heading (the trained postures' mean horizontal direction)"}
-    t1 = float(np.mean([x["t1"] for x in fusion_folds]))
-    t2 = float(np.mean([x["t2"] for x in fusion_folds]))
-    out["fusion"] = {"average_pe_cm": (t1 + t2) / 2, "target1_pe_cm": t1, "target2_pe_cm": t2,
-                     "static_pe_cm": float(np.mean([x["s1"] + x["s2"] for x in fusion_folds])),
-                     "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean(
-                         [(np.array(x["t1"]) + np.array(x["t2"])) / 2 for x in fusion_folds], 0).tolist(),
-                         strict=True)),
-                     "params": [x["params"] for x in fusion_folds], "grid": {k: list(v) for k, v in
-                                                                             FUSION_GRID.items()},
+    fus: dict[str, Any] = {}
+    for var, ff in fusion_folds.items():
+        t1 = float(np.mean([x["t1"] for x in ff]))
+        t2 = float(np.mean([x["t2"] for x in ff]))
+        fus[var] = {"average_pe_cm": (t1 + t2) / 2, "target1_pe_cm": t1, "target2_pe_cm": t2,
+                    "online": FUSION_VARIANTS[var], "train_pe_cm": float(np.mean([x["train_pe_cm"] for x in ff])),
+                    "static_pe_cm": float(np.mean([x["s1"] + x["s2"] for x in ff])),
+                    "per_movement_cm": dict(zip([labels[g] for g in dyn], np.mean(
+                        [(np.array(x["t1"]) + np.array(x["t2"])) / 2 for x in ff], 0).tolist(), strict=True)),
+                    "params": [x["params"] for x in ff]}
+    best = min(fus, key=lambda v: fus[v]["train_pe_cm"])
+    out["fusion"] = {"average_pe_cm": fus[best]["average_pe_cm"], "chosen_variant": best, **fus,
+                     "grid": {k: list(v) for k, v in FUSION_GRID.items()},
                      "radio_input": "deterministic hybrid configuration chosen on the training users"}
     return out
 
@@ -283,7 +308,7 @@ def evaluation_report(pairs: Pairs, thesis: bool = True, progress: Progress | No
                      "hybrid_folds": {fm: [{"test_user": f["test_user"], "target1": f["target1"],
                                             "target2": f["target2"]} for f in cu["hybrid"][fm]["folds"]]
                                       for fm in FAMILIES},
-                     "fusion": cu["fusion"]["params"]}
+                     "fusion": {v: cu["fusion"][v]["params"] for v in FUSION_VARIANTS}}
     if thesis:
         rep["thesis"] = thesis_protocol(pairs, progress)
     return rep

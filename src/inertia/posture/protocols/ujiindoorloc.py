@@ -1,8 +1,13 @@
 """UJIIndoorLoc protocol: fingerprinting on real WiFi fingerprints (Torres-Sospedra et al., IPIN 2014).
 
 Train on ``trainingData.csv``, test on ``validationData.csv`` (disjoint users and phones). Every choice -
-representation, distance, k, p_s, bin width - is made by cross-validation on the training file only, folds grouped
-by (user, phone) (scikit-learn ``GroupKFold``), scoring a seeded subsample of each held-out fold. Positions are
+representation, distance, k, p_s, zone-first or flat, bin width - is made by cross-validation on the training file
+only, folds grouped by (user, phone) (scikit-learn ``GroupKFold``), scoring a seeded subsample of each held-out
+fold. The kNN candidates (:class:`FingerprintGrid`) come from the literature, not from the validation file: the
+positive, exponential and powed representations and the Euclidean, Manhattan and Sørensen distances of
+Torres-Sospedra et al. (2015, Expert Syst. Appl. 42, 9263-9278), k up to 50, Shepard exponents 1-6 (the thesis's
+eq. 2.2), and building-and-floor-first (hierarchical) kNN; the distances of a fold are computed once per
+representation and metric (:mod:`inertia.posture._knn_search`). Positions are
 EPSG:3857 metres (web-Mercator easting/northing, as in the files); ground metres divide by the projection's local
 scale ``1 / cos(latitude)`` (about 1.305 on the campus). A reference position of the radio map is a distinct
 (building, floor, space, relative position) of the training file, as the dataset defines it (p-kNN's PMFs are per
@@ -25,11 +30,13 @@ from sklearn.neighbors import KNeighborsRegressor
 from inertia.core.errors import DatasetError
 from inertia.core.results import ResultMixin
 from inertia.datasets import iter_ujiindoorloc
-from inertia.posture._fingerprint import KNNFingerprint, ProbabilisticKNN, shepard_weights
-from inertia.posture.features import rssi_representation
+from inertia.posture._fingerprint import KNNFingerprint, ProbabilisticKNN, vote
+from inertia.posture._knn_search import grid_errors, sparse_distance_set
+from inertia.posture.features import not_heard_value, rssi_representation
 from inertia.posture.results import FingerprintBenchmark, FingerprintScore
 
-__all__ = ["EARTH_RADIUS_M", "FingerprintGrid", "ground_scale", "load_tables", "run_fingerprint_benchmark"]
+__all__ = ["EARTH_RADIUS_M", "FingerprintGrid", "cross_validate", "ground_scale", "load_tables",
+           "run_fingerprint_benchmark", "training_table"]
 
 EARTH_RADIUS_M = 6378137.0
 """The sphere radius of EPSG:3857 (m)."""
@@ -41,10 +48,11 @@ Progress = Callable[[str, int, int], None]
 class FingerprintGrid(ResultMixin):
     """The candidates cross-validation chooses among (the defaults are what ``inertia posture fingerprint`` runs)."""
 
-    representations: tuple[str, ...] = ("positive", "powed")
+    representations: tuple[str, ...] = ("positive", "exponential", "powed")
     metrics: tuple[str, ...] = ("euclidean", "manhattan", "sorensen")
-    k: tuple[int, ...] = (1, 2, 3, 4, 5, 7, 9)
-    p_s: tuple[float, ...] = (1.0, 2.0, 3.0)
+    k: tuple[int, ...] = (1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 15, 20, 25, 30, 40, 50)
+    p_s: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    zone_first: tuple[bool, ...] = (False, True)
     pknn_bin_db: tuple[float, ...] = (2.0, 4.0, 8.0)
     pknn_k: tuple[int, ...] = (1, 2, 3, 5, 8)
     sklearn_k: tuple[int, ...] = (1, 3, 5, 7)
@@ -70,13 +78,6 @@ def load_tables(home: Any = None) -> tuple[Any, Any]:
     return out["training"], out["validation"]
 
 
-def _vote(labels: NDArray[np.int64], idx: NDArray[np.intp], w: NDArray[np.float64]) -> NDArray[np.int64]:
-    """Weighted majority of the neighbours' labels (ties: the nearest neighbour's)."""
-    lab = labels[idx]
-    score = np.stack([(w * (lab == lab[:, [j]])).sum(axis=1) for j in range(lab.shape[1])], axis=1)
-    return lab[np.arange(len(lab)), np.argmax(score, axis=1)]
-
-
 def _score(pred: NDArray[np.float64], true: NDArray[np.float64], b_hat: NDArray[np.int64], b: NDArray[np.int64],
            f_hat: NDArray[np.int64], f: NDArray[np.int64], params: dict[str, Any]) -> FingerprintScore:
     err = np.linalg.norm(pred - true, axis=1)
@@ -84,6 +85,10 @@ def _score(pred: NDArray[np.float64], true: NDArray[np.float64], b_hat: NDArray[
                             mean_error_ground_m=float((err / ground_scale(true[:, 1])).mean()),
                             building_hit_rate=float((b_hat == b).mean()),
                             floor_hit_rate=float(((b_hat == b) & (f_hat == f)).mean()), params=params)
+
+
+def _knn_key(rep: str, metric: str, k: int, p_s: float, zone_first: bool) -> str:
+    return f"{rep}|{metric}|{k}|{p_s:g}|{'zone' if zone_first else 'flat'}"
 
 
 def _folds(groups: NDArray[np.int64], grid: FingerprintGrid, seed: int) -> list[tuple[NDArray, NDArray]]:
@@ -95,13 +100,9 @@ def _folds(groups: NDArray[np.int64], grid: FingerprintGrid, seed: int) -> list[
     return out
 
 
-def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = None, seed: int = 0,
-                              progress: Progress | None = None) -> FingerprintBenchmark:
-    """Run the protocol of the module docstring; returns our kNN, p-kNN and scikit-learn kNN on the validation file.
-
-    ``progress(stage, done, total)`` is called after each cross-validation candidate (the library never prints).
-    """
-    grid = grid or FingerprintGrid()
+def training_table(home: Any = None) -> tuple[Any, Any, NDArray[np.intp], dict[str, Any]]:
+    """The training rows that hear an access point, the validation table, each training row's reference position
+    (distinct building, floor, space, relative position) and the quirks' counts."""
     tr_all, va = load_tables(home)
     heard = np.isfinite(tr_all.rssi).any(axis=1)
     tr = tr_all.subset(heard)
@@ -112,11 +113,18 @@ def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = N
               "training_zero_dbm_readings": int((tr_all.rssi == 0).sum()),
               "validation_rows": len(va), "validation_rows_without_any_wap": int((~np.isfinite(va.rssi).any(1)).sum()),
               "validation_zero_dbm_readings": int((va.rssi == 0).sum()), "reference_positions": int(ref.max() + 1),
-              "cv_groups_user_phone": len(np.unique(tr.user * 1000 + tr.phone)), "cv_folds": grid.n_splits,
-              "cv_queries_per_fold": grid.n_query}
+              "cv_groups_user_phone": len(np.unique(tr.user * 1000 + tr.phone))}
+    return tr, va, ref, counts
+
+
+def cross_validate(tr: Any, ref: NDArray[np.intp], grid: FingerprintGrid, seed: int = 0,
+                   progress: Progress | None = None) -> dict[str, Any]:
+    """Every candidate's cross-validated mean error (m) on the training table ``tr`` alone: ``{"knn": {key: m},
+    "pknn": {...}, "sklearn_knn": {...}}`` (keys ``rep|metric|k|p_s|flat-or-zone``, ``dbm|bin|k``, ``rep|k``)."""
     folds = _folds(tr.user * 1000 + tr.phone, grid, seed)
     pos = tr.position
-    total = len(grid.representations) * (len(grid.metrics) + 1) + len(grid.pknn_bin_db)
+    zones = tr.building * 10 + tr.floor
+    total = len(grid.representations) * 2 + len(grid.pknn_bin_db)
     done = 0
 
     def tick(stage: str) -> None:
@@ -126,26 +134,24 @@ def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = N
             progress(stage, done, total)
 
     cv: dict[str, Any] = {"knn": {}, "pknn": {}, "sklearn_knn": {}}
-    kmax = max(grid.k)
     for rep in grid.representations:
         X = rssi_representation(tr.rssi, rep, grid.floor_dbm)
-        for metric in grid.metrics:
-            errs: dict[str, list[float]] = {}
-            for fit_i, q in folds:
-                m = KNNFingerprint(k=kmax, metric=metric, radio_map="rows").fit(X[fit_i], pos[fit_i])
-                d, idx = m.kneighbors(X[q])
-                for k in grid.k:
-                    for p_s in (grid.p_s if k > 1 else grid.p_s[:1]):
-                        w = shepard_weights(d[:, :k], p_s)
-                        e = np.linalg.norm(np.einsum("qk,qkd->qd", w, m.positions_[idx[:, :k]]) - pos[q], axis=1)
-                        errs.setdefault(f"{rep}|{metric}|{k}|{p_s:g}", []).append(float(e.mean()))
-            cv["knn"].update({c: float(np.mean(v)) for c, v in errs.items()})
-            tick(f"knn {rep} {metric}")
+        nh = not_heard_value(rep, grid.floor_dbm)
+        errs: dict[str, list[float]] = {}
+        for fit_i, q in folds:
+            for metric, D in sparse_distance_set(X[q], X[fit_i], grid.metrics, nh).items():
+                for (k, p_s, zf), e in grid_errors(D, pos[fit_i], pos[q], zones[fit_i], grid.k, grid.p_s,
+                                                   grid.zone_first).items():
+                    errs.setdefault(_knn_key(rep, metric, k, p_s, zf), []).append(float(e.mean()))
+        cv["knn"].update({c: float(np.mean(v)) for c, v in errs.items()})
+        tick(f"knn {rep}")
         skl: dict[int, list[float]] = {}
         for fit_i, q in folds:
+            r = KNeighborsRegressor(n_neighbors=max(grid.sklearn_k)).fit(X[fit_i], pos[fit_i])
+            nb = r.kneighbors(X[q], return_distance=False)  # uniform weights: predict = mean of the k nearest
             for k in grid.sklearn_k:
-                r = KNeighborsRegressor(n_neighbors=k).fit(X[fit_i], pos[fit_i])
-                skl.setdefault(k, []).append(float(np.linalg.norm(r.predict(X[q]) - pos[q], axis=1).mean()))
+                e = np.linalg.norm(pos[fit_i][nb[:, :k]].mean(axis=1) - pos[q], axis=1)
+                skl.setdefault(k, []).append(float(e.mean()))
         cv["sklearn_knn"].update({f"{rep}|{k}": float(np.mean(v)) for k, v in skl.items()})
         tick(f"sklearn {rep}")
     Xd = rssi_representation(tr.rssi, "dbm", grid.floor_dbm)
@@ -161,29 +167,45 @@ def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = N
         cv["pknn"].update({c: float(np.mean(v)) for c, v in errs.items()})
         tick(f"pknn bin {b:g} dB")
 
+    return cv
+
+
+def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = None, seed: int = 0,
+                              progress: Progress | None = None) -> FingerprintBenchmark:
+    """Run the protocol of the module docstring; returns our kNN, p-kNN and scikit-learn kNN on the validation file.
+
+    ``progress(stage, done, total)`` is called after each cross-validation candidate (the library never prints).
+    """
+    grid = grid or FingerprintGrid()
+    tr, va, ref, counts = training_table(home)
+    counts.update(cv_folds=grid.n_splits, cv_queries_per_fold=grid.n_query)
+    pos = tr.position
+    zones = tr.building * 10 + tr.floor
+    cv = cross_validate(tr, ref, grid, seed, progress)
+
     # the choices, made on the training file only
-    rep, metric, k, p_s = min(cv["knn"], key=cv["knn"].get).split("|")
-    k, p_s = int(k), float(p_s)
+    best = min(cv["knn"], key=cv["knn"].get)
+    rep, metric, k, p_s, zf = best.split("|")
+    k, p_s, zf = int(k), float(p_s), zf == "zone"
     Xtr, Xva = rssi_representation(tr.rssi, rep, grid.floor_dbm), rssi_representation(va.rssi, rep, grid.floor_dbm)
-    knn = KNNFingerprint(k=k, p_s=p_s, metric=metric, radio_map="rows").fit(Xtr, pos)
-    d, idx = knn.kneighbors(Xva)
-    w = shepard_weights(d, p_s)
-    knn_score = _score(knn.predict(Xva), va.position, _vote(tr.building, idx, w), va.building,
-                       _vote(tr.floor * 10 + tr.building, idx, w) // 10, va.floor,
-                       {"representation": rep, "metric": metric, "k": k, "p_s": p_s, "radio_map": "rows",
-                        "floor_dbm": grid.floor_dbm, "cv_mean_error_m": cv["knn"][f"{rep}|{metric}|{k}|{p_s:g}"]})
+    knn = KNNFingerprint(k=k, p_s=p_s, metric=metric, radio_map="rows", zone_first=zf).fit(Xtr, pos, zones=zones)
+    zone_hat = knn.predict_zone(Xva)
+    knn_score = _score(knn.predict(Xva), va.position, zone_hat // 10, va.building, zone_hat % 10, va.floor,
+                       {"representation": rep, "metric": metric, "k": k, "p_s": p_s, "zone_first": zf,
+                        "zone": "building * 10 + floor", "radio_map": "rows", "floor_dbm": grid.floor_dbm,
+                        "cv_mean_error_m": cv["knn"][best], "cv_candidates": len(cv["knn"])})
 
     _, b, pk = min(cv["pknn"], key=cv["pknn"].get).split("|")
     b, pk = float(b), int(pk)
-    pm = ProbabilisticKNN(k=pk, bin_db=b).fit(Xd, pos, groups=ref)
+    pm = ProbabilisticKNN(k=pk, bin_db=b).fit(rssi_representation(tr.rssi, "dbm", grid.floor_dbm), pos, groups=ref)
     Xvd = rssi_representation(va.rssi, "dbm", grid.floor_dbm)
     p, idx = pm.kneighbors(Xvd)
     ref_b = np.zeros(ref.max() + 1, dtype=np.int64)
     ref_f = np.zeros_like(ref_b)
     ref_b[ref], ref_f[ref] = tr.building, tr.floor
     wp = p / p.sum(axis=1, keepdims=True)
-    pknn_score = _score(pm.predict(Xvd), va.position, _vote(ref_b, idx, wp), va.building,
-                        _vote(ref_f * 10 + ref_b, idx, wp) // 10, va.floor,
+    pknn_score = _score(pm.predict(Xvd), va.position, vote(ref_b, idx, wp), va.building,
+                        vote(ref_f * 10 + ref_b, idx, wp) // 10, va.floor,
                         {"representation": "dbm", "bin_db": b, "k": pk, "pmf_floor": pm.pmf_floor,
                          "radio_map": "reference positions", "cv_mean_error_m": cv["pknn"][f"dbm|{b:g}|{pk}"]})
 
@@ -193,8 +215,8 @@ def run_fingerprint_benchmark(home: Any = None, grid: FingerprintGrid | None = N
     sr = KNeighborsRegressor(n_neighbors=sk).fit(Str, pos)
     sd, sidx = sr.kneighbors(Sva)
     sw = np.ones_like(sd) / sk
-    skl_score = _score(sr.predict(Sva), va.position, _vote(tr.building, sidx, sw), va.building,
-                       _vote(tr.floor * 10 + tr.building, sidx, sw) // 10, va.floor,
+    skl_score = _score(sr.predict(Sva), va.position, vote(tr.building, sidx, sw), va.building,
+                       vote(tr.floor * 10 + tr.building, sidx, sw) // 10, va.floor,
                        {"representation": srep, "n_neighbors": sk, "weights": "uniform", "metric": "minkowski p=2",
                         "cv_mean_error_m": cv["sklearn_knn"][f"{srep}|{sk}"]})
 
