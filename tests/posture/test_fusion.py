@@ -68,3 +68,17 @@ def test_smoother_ends_where_the_filter_ends_and_beats_it_on_noisy_radio():
     assert e_s < 0.8 * e_f
     with pytest.raises(ValidationError, match="per segment"):
         smooth_fusion(t, acc, gyr, noisy, lengths[:1], dist, p)
+
+
+def test_fixed_lag_spans_the_filter_and_the_full_smoother():
+    from inertia.posture._smoother import smooth_fusion
+
+    t, acc, gyr, _, truth, lengths, dist = _arm(n=120, seed=3)
+    noisy = truth + np.random.default_rng(6).normal(0, 0.08, truth.shape)
+    filt, _, _ = run_fusion(t, acc, gyr, noisy, lengths, dist)
+    full, _ = smooth_fusion(t, acc, gyr, noisy, lengths, dist)
+    np.testing.assert_allclose(smooth_fusion(t, acc, gyr, noisy, lengths, dist, lag=0)[0][:, 0], filt[:, 0],
+                               atol=1e-12)
+    np.testing.assert_allclose(smooth_fusion(t, acc, gyr, noisy, lengths, dist, lag=500)[0], full, atol=1e-12)
+    with pytest.raises(ValidationError, match="lag"):
+        smooth_fusion(t, acc, gyr, noisy, lengths, dist, lag=-1)

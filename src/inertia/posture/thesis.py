@@ -26,7 +26,7 @@ from inertia.posture._smoother import smooth_fusion
 from inertia.posture.evaluate import Config, SessionArrays, arrays_from_sessions, evaluate_config, search
 
 __all__ = ["ACCURACY_GRID_M", "FUSION_GRID", "FUSION_VARIANTS", "cross_user_protocol", "fusion_errors",
-           "precision_curve", "session_arrays", "thesis_protocol"]
+           "FIXED_LAG", "precision_curve", "session_arrays", "thesis_protocol"]
 
 ACCURACY_GRID_M = np.round(np.arange(0.0, 0.41, 0.01), 2)
 """Accuracies (m) at which fig. 2.6's precision is evaluated."""
@@ -144,9 +144,13 @@ def thesis_protocol(pairs: Pairs, progress: Progress | None = None) -> dict[str,
     return out
 
 
-FUSION_VARIANTS = {"filter": True, "smoother": False}
-"""The fusion family's variants and whether each is online (causal, packet by packet): the EKF
-(:mod:`inertia.posture._fusion`) and its offline Rauch-Tung-Striebel smoothing (:mod:`inertia.posture._smoother`)."""
+FUSION_VARIANTS = {"filter": True, "fixed_lag": True, "smoother": False}
+"""The fusion family's variants and whether each is online: the EKF (:mod:`inertia.posture._fusion`, causal, packet
+by packet), its fixed-lag smoothing (:data:`FIXED_LAG` packets of look-ahead per segment: online with latency) and
+its offline Rauch-Tung-Striebel smoothing over the whole recording (:mod:`inertia.posture._smoother`)."""
+
+FIXED_LAG = 15
+"""Look-ahead of the fixed-lag variant, packets per segment (0.5 s at 30 packets/s; the wrist's estimate 1 s late)."""
 
 
 def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Config,
@@ -161,6 +165,8 @@ def fusion_errors(s1: SessionArrays, s2: SessionArrays, cfg1: Config, cfg2: Conf
         sens = run_fusion(*args)[0]
     elif variant == "smoother":
         sens = smooth_fusion(*args)[0]
+    elif variant == "fixed_lag":
+        sens = smooth_fusion(*args, lag=FIXED_LAG)[0]
     else:
         raise ValidationError(f"fusion variant must be one of {sorted(FUSION_VARIANTS)}, got {variant!r}")
     return np.linalg.norm(sens[:, 0] - s1.truth, axis=1), np.linalg.norm(sens[:, 1] - s2.truth, axis=1)
