@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from inertia.core.errors import ValidationError
 from inertia.posture import KNNFingerprint
-from inertia.posture._knn_search import grid_errors, sparse_distances
+from inertia.posture._knn_search import grid_errors, sparse_distance_set, sparse_distances
 from inertia.posture.features import not_heard_value, rssi_representation
 
 
@@ -55,3 +58,21 @@ def test_representations_order_heard_above_not_heard():
     np.testing.assert_allclose(rssi_representation(rss, "exponential")[0, 1], np.exp(-40 / 24))
     with pytest.raises(ValidationError, match="not-heard"):
         sparse_distances(np.zeros((1, 2)), np.zeros((1, 2)), "manhattan", not_heard=1.0)
+
+
+_UJI = Path(os.environ.get("INERTIA_DATA", "/nonexistent")) / "ujiindoorloc"
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+@pytest.mark.skipif(not (_UJI / "trainingData.csv").is_file(), reason="ujiindoorloc not in INERTIA_DATA")
+def test_on_ujiindoorloc_the_sparse_distances_equal_scipy():
+    from inertia.io.ujiindoorloc import read_ujiindoorloc
+
+    tr = read_ujiindoorloc(_UJI / "trainingData.csv").subset(slice(0, 3000))
+    for rep in ("positive", "exponential", "powed"):
+        X = rssi_representation(tr.rssi, rep)
+        for metric, D in sparse_distance_set(X[:100], X[100:], ("euclidean", "manhattan", "sorensen"),
+                                             not_heard_value(rep)).items():
+            ref = KNNFingerprint(metric=metric, radio_map="rows").fit(X[100:], tr.position[100:])._distances(X[:100])
+            np.testing.assert_allclose(D, ref, rtol=1e-9, atol=1e-9)

@@ -62,8 +62,12 @@ def test_thesis_and_cross_user_protocols_run_and_the_hybrid_uses_the_pitch(pairs
         assert t23["average_pe_cm"] > 0 and len(res["hybrid"][fam]["table_2_2"]["rows"]) == 4
         # per movement optimisation is a lower bound of the global one
         assert res["hybrid"][fam]["table_2_2"]["average_pe_cm"] <= t23["average_pe_cm"] + 1e-9
-    cu = cross_user_protocol(pairs)
+    cu = cross_user_protocol(pairs, fusion_grid={"sigma_radio_m": (0.06, 0.12), "gyro_noise_rad_s": (0.05,)})
     assert cu["hybrid"]["chosen_variant"] in ("deterministic", "probabilistic")
+    fus = cu["fusion"]
+    assert fus["grid"]["sigma_radio_m"] == [0.06, 0.12]
+    assert fus[fus["chosen_variant"]]["train_pe_cm"] == min(fus[v]["train_pe_cm"] for v in ("filter", "fixed_lag",
+                                                                                          "smoother"))
     # choosing on the evaluated sessions cannot be worse than choosing on the other user
     assert cu["hybrid"]["deterministic"]["average_pe_cm"] >= res["hybrid"]["deterministic"]["table_2_3"][
         "average_pe_cm"] - 1e-6

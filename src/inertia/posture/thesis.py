@@ -176,10 +176,10 @@ FUSION_GRID = {"sigma_radio_m": (0.03, 0.06, 0.12, 0.24), "gyro_noise_rad_s": (0
 """The fusion filter's noise parameters the cross-user protocol chooses among, on the training users of each fold."""
 
 
-def _fusion_candidates(base: FusionParams | None) -> list[FusionParams]:
+def _fusion_candidates(base: FusionParams | None, grid: dict[str, tuple[float, ...]]) -> list[FusionParams]:
     b = base or FusionParams()
-    return [dataclasses.replace(b, sigma_radio_m=r, gyro_noise_rad_s=g) for r in FUSION_GRID["sigma_radio_m"]
-            for g in FUSION_GRID["gyro_noise_rad_s"]]
+    return [dataclasses.replace(b, sigma_radio_m=r, gyro_noise_rad_s=g) for r in grid["sigma_radio_m"]
+            for g in grid["gyro_noise_rad_s"]]
 
 
 def _mean_groups(e: NDArray[np.float64], s: SessionArrays, groups: list[int]) -> list[float]:
@@ -187,16 +187,18 @@ def _mean_groups(e: NDArray[np.float64], s: SessionArrays, groups: list[int]) ->
 
 
 def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
-                        fusion: FusionParams | None = None) -> dict[str, Any]:
+                        fusion: FusionParams | None = None,
+                        fusion_grid: dict[str, tuple[float, ...]] | None = None) -> dict[str, Any]:
     """Leave one user out: configurations chosen on the other users, scored on the held-out one (cm).
 
     The fusion family takes its radio positions from the deterministic hybrid configuration chosen on the training
-    users of each fold; for each variant of :data:`FUSION_VARIANTS` (the online filter, the offline smoother) the
-    noise parameters are chosen on the same training users among :data:`FUSION_GRID` (around ``fusion``, default
-    :class:`FusionParams`), never on the held-out user; the family's headline is the variant with the lower mean PE
-    on the training users.
+    users of each fold; for each variant of :data:`FUSION_VARIANTS` (the online filter, its fixed-lag smoothing,
+    the offline smoother) the noise parameters are chosen on the same training users among :data:`FUSION_GRID`
+    (around ``fusion``, default :class:`FusionParams`; ``fusion_grid`` replaces it), never on the held-out user;
+    the family's headline is the variant with the lower mean PE on the training users.
     """
-    cands = _fusion_candidates(fusion)
+    fgrid = FUSION_GRID if fusion_grid is None else fusion_grid
+    cands = _fusion_candidates(fusion, fgrid)
     cache: dict[tuple[Any, int, int, str], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
     def fusion_run(cfg1: Config, cfg2: Config, u: int, ci: int, var: str
@@ -287,7 +289,7 @@ def cross_user_protocol(pairs: Pairs, progress: Progress | None = None,
                     "params": [x["params"] for x in ff]}
     best = min(fus, key=lambda v: fus[v]["train_pe_cm"])
     out["fusion"] = {"average_pe_cm": fus[best]["average_pe_cm"], "chosen_variant": best, **fus,
-                     "grid": {k: list(v) for k, v in FUSION_GRID.items()},
+                     "grid": {k: list(v) for k, v in fgrid.items()},
                      "radio_input": "deterministic hybrid configuration chosen on the training users"}
     return out
 
