@@ -21,7 +21,8 @@ from inertia.orientation import registry as orientation_registry
 
 # public dataclasses that are not results, with the reason (anything else must inherit ResultMixin)
 NOT_RESULTS = {
-    "inertia.reconstruct.approx.ApproxPrepared": "a search's prepared state (a FAISS index and float32 arrays), rebuilt by prepare(), not a result",
+    "inertia.reconstruct.approx.ApproxPrepared": "a search's prepared state (a FAISS index and float32 arrays), "
+                                                 "rebuilt by prepare(), not a result",
     "inertia.evaluation.folds.FoldRule": "a protocol's configuration (a splitter and its options), not a result",
     "inertia.evaluation.protocol.Protocol": "a protocol: which items, folds, metric and grid (holds callables)",
     "inertia.core.channels.Channel": "part of a SensorStream; persisted by the stream formats (npz, Parquet)",
