@@ -43,3 +43,18 @@ def dsads_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
             for s in range(1, 5):
                 np.savetxt(d / f"s{s:02d}.txt", segment(code, rng), delimiter=",", fmt="%.5f")
     return root
+
+
+@pytest.fixture
+def activity_cli(capsys):
+    """A runner of ``inertia activity ARGS...`` in-process: returns ``returncode``, ``stdout``, ``stderr``."""
+    from types import SimpleNamespace
+
+    from inertia.cli import main as cli_main
+
+    def run(*args: str) -> SimpleNamespace:
+        with pytest.raises(SystemExit) as info:
+            cli_main.main(["activity", *args])
+        out, err = capsys.readouterr()
+        return SimpleNamespace(returncode=int(info.value.code or 0), stdout=out, stderr=err)
+    return run

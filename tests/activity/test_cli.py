@@ -3,23 +3,12 @@
 from __future__ import annotations
 
 import json
-from types import SimpleNamespace
 
 import pytest
 
 from inertia.activity.model import ActivityModel, train_model
 from inertia.activity.protocols.data import load_dsads
-from inertia.cli import main as cli_main
 from inertia.core.stream import Channel, SensorStream
-
-
-def _runner(capsys):
-    def run(*args: str) -> SimpleNamespace:
-        with pytest.raises(SystemExit) as info:
-            cli_main.main(["activity", *args])
-        out, err = capsys.readouterr()
-        return SimpleNamespace(returncode=int(info.value.code or 0), stdout=out, stderr=err)
-    return run
 
 
 @pytest.fixture(scope="module")
@@ -29,9 +18,9 @@ def model_path(dsads_dir, tmp_path_factory):
     return out
 
 
-def test_train_writes_a_readable_model(dsads_dir, tmp_path, capsys):
+def test_train_writes_a_readable_model(dsads_dir, tmp_path, activity_cli):
     out = tmp_path / "model.json"
-    r = _runner(capsys)("train", "--dataset", "dsads", "--data-dir", str(dsads_dir), "--subjects", "1",
+    r = activity_cli("train", "--dataset", "dsads", "--data-dir", str(dsads_dir), "--subjects", "1",
                         "--subjects", "2", "--out", str(out))
     assert r.returncode == 0, r.stderr
     d = json.loads(out.read_text())
@@ -43,8 +32,8 @@ def test_train_writes_a_readable_model(dsads_dir, tmp_path, capsys):
     ActivityModel.load(out)
 
 
-def test_test_scores_held_out_subject_and_warns_on_training_subjects(model_path, dsads_dir, tmp_path, capsys):
-    _run = _runner(capsys)
+def test_test_scores_held_out_subject_and_warns_on_training_subjects(model_path, dsads_dir, tmp_path, activity_cli):
+    _run = activity_cli
     js = tmp_path / "s.json"
     r = _run("test", "--model", str(model_path), "--dataset", "dsads", "--data-dir", str(dsads_dir),
              "--subjects", "3", "--json", str(js))
@@ -56,8 +45,8 @@ def test_test_scores_held_out_subject_and_warns_on_training_subjects(model_path,
     assert r.returncode == 0 and "training data" in r.stderr
 
 
-def test_classify_a_recording_and_bad_inputs(model_path, dsads_dir, tmp_path, capsys):
-    _run = _runner(capsys)
+def test_classify_a_recording_and_bad_inputs(model_path, dsads_dir, tmp_path, activity_cli):
+    _run = activity_cli
     rec = load_dsads(dsads_dir, [3])[0]
     walk = rec.labels == "walk"
     seg = tmp_path / "walk.npz"
@@ -74,8 +63,8 @@ def test_classify_a_recording_and_bad_inputs(model_path, dsads_dir, tmp_path, ca
     assert r.returncode != 0 and "torso" in r.stderr and "--nodes" in r.stderr
 
 
-def test_evaluate_within(dsads_dir, tmp_path, capsys):
-    _run = _runner(capsys)
+def test_evaluate_within(dsads_dir, tmp_path, activity_cli):
+    _run = activity_cli
     js = tmp_path / "e.json"
     r = _run("evaluate", "--dataset", "dsads", "--data-dir", str(dsads_dir), "--protocol", "within", "--subjects", "1",
              "--subjects", "2",

@@ -26,7 +26,6 @@ from inertia.activity.cohort import (
 from inertia.activity.model import train_model
 from inertia.activity.simulate import free_living, write_free_living
 from inertia.activity.streaming import classify_memory
-from inertia.cli import main as cli_main
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.stream import Channel, SensorStream
 
@@ -113,15 +112,6 @@ def test_cohort_table(tmp_path):
 
 # ---- the command -----------------------------------------------------------------------------------------------
 
-def _runner(capsys):
-    def run(*args: str) -> SimpleNamespace:
-        with pytest.raises(SystemExit) as info:
-            cli_main.main(["activity", *args])
-        out, err = capsys.readouterr()
-        return SimpleNamespace(returncode=int(info.value.code or 0), stdout=out, stderr=err)
-    return run
-
-
 @pytest.fixture(scope="module")
 def cohort(tmp_path_factory):
     """A model (25 Hz) and a folder of 21 recordings: 18 short .npz, 3 .parquet crossing a non-wear period."""
@@ -148,8 +138,8 @@ def _summary(path: Path) -> dict:
     return json.loads(path.read_text())
 
 
-def test_single_file_summary_and_bad_options(cohort, tmp_path, capsys):
-    run = _runner(capsys)
+def test_single_file_summary_and_bad_options(cohort, tmp_path, activity_cli):
+    run = activity_cli
     rec = cohort.folder / "long0.parquet"
     r = run("classify", "--model", str(cohort.model), str(rec), "--out", str(tmp_path / "l.csv"), "--summary",
             str(tmp_path / "s.json"))
@@ -185,11 +175,11 @@ def _kill_one_worker_when_output_appears(out: Path, pids: dict[str, int], killed
 
 
 @pytest.mark.slow  # a LocalCluster of 3 processes and 21 recordings: about 30 s of CPU
-def test_cohort_on_a_local_cluster_survives_a_killed_worker_and_a_corrupt_file(cohort, tmp_path, capsys):
+def test_cohort_on_a_local_cluster_survives_a_killed_worker_and_a_corrupt_file(cohort, tmp_path, activity_cli):
     distributed = pytest.importorskip("distributed", reason="the batch extra (dask, distributed) is not installed")
     from inertia.batch.runner import LOCAL_CLUSTER_OPTIONS
 
-    run = _runner(capsys)
+    run = activity_cli
     out = tmp_path / "out"
     with distributed.LocalCluster(n_workers=3, **LOCAL_CLUSTER_OPTIONS) as cluster, \
             distributed.Client(cluster) as client:
