@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from inertia.core import rotations as rot
 from inertia.core.errors import ValidationError
@@ -31,6 +31,18 @@ from inertia.reconstruct.database import ShapeDatabase
 from inertia.reconstruct.features import FEATURES, Features, check_features, check_sensors
 
 __all__ = ["Reconstruction", "Reconstructor", "gamma_for", "interpolate_shapes"]
+
+
+_CONTROLLER: ThreadpoolController | None = None
+
+
+def _one_blas_thread() -> Any:
+    """A context limiting BLAS to one thread. The controller is made once: ``threadpool_limits`` rescans the
+    process's loaded libraries on every call (2.6 ms here, measured with cProfile: half of a one-frame query)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")
 
 
 def gamma_for(features: Sequence[str] | str | None) -> dict[str, float]:
@@ -127,7 +139,7 @@ class Reconstructor:
         nbs, wts = [], []
         # the kernel's matrix products have an inner dimension of 4-12: BLAS threads only add overhead there
         # (measured 8x slower with 2 threads on a loaded 2-core machine)
-        with threadpool_limits(limits=1, user_api="blas"):
+        with _one_blas_thread():
             for start in range(0, n, self.batch_size):
                 stop = min(start + self.batch_size, n)
                 fb = f.slice(start, stop)
