@@ -30,6 +30,43 @@ SearchOpt = Annotated[str, typer.Option("--search", help="Neighbour search: fast
                                                          "'ann' extra).")]
 
 
+InputsOpt = Annotated[str, typer.Option("--inputs", help="Query features: ideal (from the mocap) or virtual "
+                                                         "(simulated sensors, issue 21).")]
+NoiseOpt = Annotated[str, typer.Option("--noise", help="IMU noise preset for virtual inputs (bmi160, mpu9250, "
+                                                       "bmi270, lsm6dso, broad-aktos, ideal), turn-on biases "
+                                                       "calibrated out.")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the virtual sensors' errors.")]
+OrientOpt = Annotated[str, typer.Option("--orientation", help="Virtual orientations: 9d (with magnetometer) or 6d.")]
+
+
+def _model(noise: str, orientation: str):
+    from inertia.core.errors import ValidationError
+    from inertia.reconstruct.realistic import RealisticModel
+
+    try:
+        return RealisticModel(noise=noise, orientation=orientation.lower())
+    except ValidationError as e:
+        raise typer.BadParameter(str(e), param_hint="--noise/--orientation") from None
+
+
+def _virtual(inputs: str, noise: str, seed: int, orientation: str):
+    """None for ideal inputs, else ``features_of(i, motion)`` with the realistic features."""
+    if inputs not in ("ideal", "virtual"):
+        raise typer.BadParameter(f"choose ideal or virtual, not {inputs!r}", param_hint="--inputs")
+    if inputs == "ideal":
+        return None
+    import numpy as np
+
+    from inertia.reconstruct.realistic import synthesize_features
+
+    model = _model(noise, orientation)
+
+    def features_of(i, motion):  # test motion i draws from SeedSequence([seed, i])
+        return synthesize_features(motion, model, np.random.SeedSequence([seed, i])).features
+
+    return features_of
+
+
 def _search(make, name: str):
     from inertia.core.errors import ValidationError
 
@@ -98,9 +135,15 @@ def evaluate(
     bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
                                                                             "frame (0: off).")] = 1,
     search: SearchOpt = "fast",
+    inputs: InputsOpt = "ideal",
+    noise: NoiseOpt = "bmi160",
+    seed: SeedOpt = 0,
+    orientation: OrientOpt = "9d",
 ) -> None:
-    """Reconstruct every test motion (ideal features) against the database and score it; a test motion that is
-    also in the database is left out of it for its own queries (the output lists these).
+    """Reconstruct every test motion against the database and score it; a test motion that is also in the
+    database is left out of it for its own queries (the output lists these). --inputs virtual simulates the five
+    sensors on each test motion (issue 21: VQF orientations, UWB ranges in m with body-blocking NLOS bias,
+    barometric heights in m) instead of the ideal features.
 
     JSON keys: position_error_cm (eq. 5.33), orientation_error_deg (eq. 5.34, degrees), relative_accuracy_pct
     (eq. 5.41, %), joint_position_error_cm, jitter (m/s^3), frames, frames_per_s, per_task, excluded."""
@@ -116,10 +159,15 @@ def evaluate(
     if not files:
         raise typer.BadParameter("no .bvh file found", param_hint="--test-dir")
     motions = list(read_motions(files))
+    features_of = _virtual(inputs, noise, seed, orientation)
     with counted("reconstructing") as progress:
         res, _ = evaluate_motions(database, motions, k=k, gamma=features, sensors=sensors,
-                                  bounds_every=bounds_every, progress=progress, search=finder, batch_size=256)
-    _write_json(json_out, res.flat())
+                                  bounds_every=bounds_every, progress=progress, search=finder, batch_size=256,
+                                  features_of=features_of)
+    out = res.flat()
+    out["inputs"] = {"inputs": inputs, **({"noise": noise, "seed": seed, "orientation": orientation}
+                                          if features_of else {})}
+    _write_json(json_out, out)
     m = res.metrics
     say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s ({search} search, batches of 256): "
         f"e^P {m['position_error_cm']:.2f} cm, "
@@ -173,6 +221,33 @@ def run(
     say(f"{out}: {motion_out.n_frames} frames at {rate:g} Hz ({', '.join(recon.sensors)}; k={k})")
 
 
+@app.command("synth-inputs")
+def synth_inputs(
+    bvh: Annotated[Path, typer.Argument(metavar="BVH", help="The motion to put the virtual sensors on.")],
+    out: Annotated[Path, typer.Option("--out", help="The recording to write (.npz or .parquet), read by `run`.")],
+    noise: NoiseOpt = "bmi160",
+    seed: SeedOpt = 0,
+    orientation: OrientOpt = "9d",
+) -> None:
+    """Realistic sensor features of a motion in the recording format of `run` (issue 21): <sensor>.quat
+    (segment-to-world [w, x, y, z], world Z up) from VQF on virtual IMUs (heading aligned once on a 3 s still
+    stance before the take), <a>-<b>.range in m from virtual UWB with noise and a non-line-of-sight bias where the
+    body blocks the path, <sensor>.baro in Pa from virtual barometers with noise and drift (offsets calibrated on
+    the stance)."""
+    from inertia.reconstruct.protocols import read_motion
+    from inertia.reconstruct.realistic import synthesize_features
+    from inertia.reconstruct.recording import write_recording
+
+    check_output(out, suffixes=(".npz", ".parquet"))
+    model = _model(noise, orientation)
+    motion = read_motion(bvh)
+    res = synthesize_features(motion, model, seed)
+    write_recording(res.features, out, rate=motion.rate)
+    blocked = ", ".join(f"{k} {100 * v:.0f} %" for k, v in res.nlos_fraction.items() if v > 0) or "none"
+    say(f"{out}: {res.features.n_frames} frames at {motion.rate:g} Hz ({noise}, {orientation}, seed {seed}); "
+        f"paths blocked: {blocked}")
+
+
 @experiment.command("loto")
 def loto_cmd(
     db: DbOpt,
@@ -208,6 +283,39 @@ def loto_cmd(
     a = res.average
     say(f"average    e^P {a['position_error_cm']:.2f} cm, e^O {a['orientation_error_deg']:.2f} deg, rel. acc. "
         f"{a['relative_accuracy_pct']:.1f} %; {a['frames_per_s']:.1f} frames/s; {res.elapsed_s:.0f} s")
+
+
+@experiment.command("realistic")
+def realistic_cmd(
+    db: DbOpt,
+    json_out: Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")],
+    k: KOpt = 33,
+    noise: NoiseOpt = "bmi160",
+    seed: SeedOpt = 0,
+    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
+                                                                          "is a query (1: all).")] = 5,
+    search: SearchOpt = "fast",
+) -> None:
+    """Ideal versus realistic features (issue 21) on the leave-one-task-family-out folds: RO, RO+RR, RO+RH and all
+    with ideal and virtual 9D features, all with 6D orientations, and the error budget (one feature type realistic
+    at a time). Errors in cm and degrees; needs the database's BVH files (the sensors are simulated on them)."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.protocols import motion_loader
+    from inertia.reconstruct.realistic_study import feature_study
+    from inertia.reconstruct.searches import search_named
+
+    check_output(json_out, "--json")
+    finder = _search(search_named, search)
+    database = ShapeDatabase.load(db)
+    with counted("realistic features study") as progress:
+        res = feature_study(database, motion_loader(database), noise=noise, seed=seed, k=k,
+                            query_every=query_every, search=finder, progress=lambda _w, d, t: progress(d, t))
+    _write_json(json_out, res)
+    for p in res["points"]:
+        a = p["study"]["average"]
+        say(f"{p['inputs']:7s} {p['orientation']:2s} {'+'.join(p['features']):9s} realistic "
+            f"{'+'.join(p['realistic']) or '-':9s}: e^P {a['position_error_cm']:.2f} cm, e^O "
+            f"{a['orientation_error_deg']:.2f} deg (mean over families)")
 
 
 @experiment.command("sweep")

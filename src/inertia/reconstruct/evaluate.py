@@ -183,8 +183,13 @@ def _check(query: ShapeDatabase, rows: NDArray[np.int64] | None, bounds_every: i
 def evaluate_motions(db: ShapeDatabase, motions: Sequence[Motion], *, sensors: Sequence[str] | str | None = None,
                      k: int = 33, gamma: Mapping[str, float] | Sequence[str] | str | None = None,
                      search: NeighbourSearch | None = None, bounds_every: int = 1, batch_size: int = 64,
-                     progress: Callable[[int, int], None] | None = None) -> tuple[EvaluationResult, list[Motion]]:
-    """Reconstruct every motion against ``db`` (ideal features) and score all their frames together.
+                     progress: Callable[[int, int], None] | None = None,
+                     features_of: Callable[[int, Motion], Features] | None = None,
+                     ) -> tuple[EvaluationResult, list[Motion]]:
+    """Reconstruct every motion against ``db`` and score all their frames together.
+
+    ``features_of(i, motion)``: the features of every frame of motion ``i`` (all five sensors; e.g. realistic ones,
+    :func:`inertia.reconstruct.realistic.synthesize_features`); default the ideal features.
 
     A test motion that is also in the database (same file, or same dataset, task, style and take) is never matched
     against itself: its recordings are left out of the database for its queries, and ``excluded`` says so.
@@ -205,8 +210,18 @@ def evaluate_motions(db: ShapeDatabase, motions: Sequence[Motion], *, sensors: S
                          f"(recording(s) {', '.join(db.recordings[j]['name'] for j in same)}; "
                          f"{db.n_rows - train.n_rows} rows)")
         rows = _check(query, query.rows_of([i]), bounds_every)
+        source: FeatureSource = ideal_source
+        if features_of is not None:
+            whole = features_of(i, m)
+
+            def source(q: ShapeDatabase, r: NDArray[np.int64], s: Sequence[str], whole: Features = whole
+                       ) -> Features:
+                fr = q.frame[r]
+                return Features(whole.sensors, whole.orientations[fr],
+                                None if whole.ranges is None else whole.ranges[fr],
+                                None if whole.heights is None else whole.heights[fr]).subset(s)
         per, rec, t, recon = _frames(train, query, rows, sensors=sensors, k=k, gamma=gamma, search=search,
-                                     source=ideal_source, bounds_every=bounds_every, batch_size=batch_size,
+                                     source=source, bounds_every=bounds_every, batch_size=batch_size,
                                      progress=None)
         settings = recon.describe()
         pers.append(per)

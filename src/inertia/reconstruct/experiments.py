@@ -20,7 +20,7 @@ from inertia.core.errors import ValidationError
 from inertia.evaluation.folds import FoldRule
 from inertia.reconstruct._search import NeighbourSearch
 from inertia.reconstruct.database import ShapeDatabase
-from inertia.reconstruct.evaluate import evaluate_rows
+from inertia.reconstruct.evaluate import FeatureSource, evaluate_rows, ideal_source
 from inertia.reconstruct.features import check_features, sensor_configurations
 from inertia.reconstruct.results import METRIC_KEYS, FoldResult, StudyResult
 
@@ -65,8 +65,12 @@ def _mean(values: list[dict[str, float]], weights: list[float] | None = None) ->
 def loto(db: ShapeDatabase, *, k: int = 33, sensors: Sequence[str] | str | None = None,
          gamma: Mapping[str, float] | Sequence[str] | str | None = None, search: NeighbourSearch | None = None,
          query_every: int = 1, bounds_every: int = 10, families: Sequence[str] | None = None,
-         batch_size: int = 64, progress: Progress | None = None, name: str = "loto") -> StudyResult:
-    """Leave-one-task-family-out: each family's frames reconstructed against the database without that family."""
+         batch_size: int = 64, progress: Progress | None = None, name: str = "loto",
+         source: FeatureSource = ideal_source) -> StudyResult:
+    """Leave-one-task-family-out: each family's frames reconstructed against the database without that family.
+
+    ``source`` gives the query features (default the ideal ones; realistic:
+    :func:`inertia.reconstruct.realistic.table_source`)."""
     if isinstance(query_every, bool) or not isinstance(query_every, int) or query_every < 1:
         raise ValidationError(f"query_every must be a positive integer, got {query_every!r}")
     t0 = time.perf_counter()
@@ -81,7 +85,7 @@ def loto(db: ShapeDatabase, *, k: int = 33, sensors: Sequence[str] | str | None 
                 progress(fam, done, total)
 
         res, _ = evaluate_rows(train, db, rows, sensors=sensors, k=k, gamma=gamma, search=search,
-                               bounds_every=bounds_every, batch_size=batch_size, progress=step)
+                               bounds_every=bounds_every, batch_size=batch_size, progress=step, source=source)
         files = [str(db.recordings[i]["file"] or db.recordings[i]["name"]) for i in recs]
         out.append(FoldResult(fam, files, train.n_rows, res))
     average = _mean([f.evaluation.metrics for f in out])
