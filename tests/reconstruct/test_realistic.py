@@ -204,6 +204,9 @@ def test_feature_table_and_budget_source(motion):
     again, _ = feature_table(db, lambda i: motions[i], RealisticModel(), seed=4)
     np.testing.assert_array_equal(table.ranges, again.ranges)
     assert table.n_frames == db.n_rows and set(summary["nlos_fraction"]) and summary["seed"] == 4
+    err = summary["errors"]
+    assert 0 < err["orientation_deg"]["pelvis"] < 10 and 0.01 < err["range_abs_m"] < 0.3
+    assert all(0.01 < v < 0.2 for v in err["height_abs_m"].values())
     rows = db.rows_of([1])
     ideal = db.features(rows)
     only_rr = table_source(table, ideal_types=["ro", "rh"])(db, rows, ideal.sensors)

@@ -51,7 +51,7 @@ from inertia.sensors.baro_drift import BaroModel
 from inertia.sensors.blocking import BODY_CAPSULES, blocked_path, capsule_points
 from inertia.sensors.noise import ImuNoise
 
-__all__ = ["RealisticFeatures", "RealisticModel", "calibrated", "feature_table", "mix_features",
+__all__ = ["RealisticFeatures", "RealisticModel", "calibrated", "feature_errors", "feature_table", "mix_features",
            "synthesize_features", "table_source"]
 
 _DEG = np.pi / 180.0
@@ -336,9 +336,31 @@ def feature_table(db: Any, motion_of: Callable[[int], Any], model: RealisticMode
         frames += len(rows)
         if progress is not None:
             progress(done, len(recs))
+    table = Features(SENSORS, q, r, h)
     summary = {"nlos_fraction": {k: v / max(frames, 1) for k, v in nlos.items()}, "seed": seed,
-               "model": (model or RealisticModel()).to_dict()}
-    return Features(SENSORS, q, r, h), summary
+               "model": (model or RealisticModel()).to_dict(), "errors": feature_errors(table, db.features())}
+    return table, summary
+
+
+def feature_errors(real: Features, ideal: Features) -> dict[str, Any]:
+    """Mean errors of realistic against ideal features: per sensor the orientation (deg, the pelvis's absolute one
+    and the others' relative to it, eq. 5.16), per pair the range (m, mean and mean absolute), per sensor the
+    height (m, mean absolute)."""
+    deg = 180.0 / np.pi
+    pel = deg * rot.angle_between(real.reference, ideal.reference)
+    rel = deg * rot.angle_between(real.relative_orientations(), ideal.relative_orientations())
+    out: dict[str, Any] = {"orientation_deg": {real.sensors[0]: float(pel.mean()),
+                                               **{s: float(rel[:, b].mean()) for b, s in
+                                                  enumerate(real.sensors[1:])}}}
+    if real.ranges is not None and ideal.ranges is not None:
+        d = real.ranges - ideal.ranges
+        out["range_bias_m"] = {f"{a}-{b}": float(d[:, i].mean()) for i, (a, b) in
+                               enumerate(sensor_pairs(real.sensors))}
+        out["range_abs_m"] = float(np.abs(d).mean())
+    if real.heights is not None and ideal.heights is not None:
+        out["height_abs_m"] = {s: float(np.abs(real.heights[:, b] - ideal.heights[:, b]).mean())
+                               for b, s in enumerate(real.sensors[1:])}
+    return out
 
 
 def table_source(table: Features, ideal_types: Sequence[str] = ()) -> Callable[[Any, NDArray[np.int64],
