@@ -295,20 +295,30 @@ def realistic_cmd(
     query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
                                                                           "is a query (1: all).")] = 5,
     search: SearchOpt = "fast",
+    uncalibrated: Annotated[bool, typer.Option("--uncalibrated", help="Keep the preset's turn-on biases, scale and "
+                                                                      "cross-axis errors (datasheet tolerances).")]
+    = False,
+    online: Annotated[bool, typer.Option("--online", help="VQF online instead of offline.")] = False,
+    warmup_s: Annotated[float, typer.Option("--warmup-s", min=0.0, help="Still stance before each take, in s "
+                                                                        "(0: align and calibrate on the first "
+                                                                        "second of the motion).")] = 3.0,
 ) -> None:
     """Ideal versus realistic features (issue 21) on the leave-one-task-family-out folds: RO, RO+RR, RO+RH and all
     with ideal and virtual 9D features, all with 6D orientations, and the error budget (one feature type realistic
     at a time). Errors in cm and degrees; needs the database's BVH files (the sensors are simulated on them)."""
     from inertia.reconstruct.database import ShapeDatabase
     from inertia.reconstruct.protocols import motion_loader
+    from inertia.reconstruct.realistic import RealisticModel
     from inertia.reconstruct.realistic_study import feature_study
     from inertia.reconstruct.searches import search_named
 
     check_output(json_out, "--json")
     finder = _search(search_named, search)
+    model = _model(noise, "9d")
+    model = RealisticModel(noise=model.noise, calibrate_imu=not uncalibrated, offline=not online, warmup_s=warmup_s)
     database = ShapeDatabase.load(db)
     with counted("realistic features study") as progress:
-        res = feature_study(database, motion_loader(database), noise=noise, seed=seed, k=k,
+        res = feature_study(database, motion_loader(database), noise=noise, seed=seed, k=k, model=model,
                             query_every=query_every, search=finder, progress=lambda _w, d, t: progress(d, t))
     _write_json(json_out, res)
     for p in res["points"]:

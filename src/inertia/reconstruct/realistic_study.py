@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from inertia.reconstruct._search import NeighbourSearch
@@ -22,9 +23,15 @@ __all__ = ["feature_study"]
 
 def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi160", seed: int = 0, k: int = 33,
                   query_every: int = 5, search: NeighbourSearch | None = None, budget: bool = True,
+                  model: RealisticModel | None = None,
                   progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
     """Run the study; returns ``{"points": [{"inputs", "orientation", "features", "realistic", "study"}], ...}``
-    with each point's :class:`~inertia.reconstruct.results.StudyResult` as a dict (per family and averaged)."""
+    with each point's :class:`~inertia.reconstruct.results.StudyResult` as a dict (per family and averaged).
+
+    ``model``: the error models (its ``orientation`` is set to 9D and 6D in turn; default
+    ``RealisticModel(noise=noise)``). The budget has two halves: one type realistic and the others ideal, and one
+    type ideal and the others realistic."""
+    base = RealisticModel(noise=noise) if model is None else model
     t0 = time.perf_counter()
 
     def step(what: str) -> Callable[[str, int, int], None]:
@@ -39,8 +46,8 @@ def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi
             if progress is not None:
                 progress(f"synthesising {mode}", done, total)
         t1 = time.perf_counter()
-        tables[mode], summaries[mode] = feature_table(db, motion_of, RealisticModel(noise=noise, orientation=mode),
-                                                      seed, progress=tp)
+        tables[mode], summaries[mode] = feature_table(db, motion_of, replace(base, orientation=mode), seed,
+                                                      progress=tp)
         summaries[mode]["synthesis_s"] = time.perf_counter() - t1
     plan: list[tuple[str, str, tuple[str, ...], tuple[str, ...]]] = []
     for fs in FEATURE_SETS:
@@ -50,6 +57,8 @@ def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi
     if budget:
         for one in ("ro", "rr", "rh"):
             plan.append(("virtual", "9d", ("ro", "rr", "rh"), (one,)))
+        for one in ("ro", "rr", "rh"):
+            plan.append(("virtual", "9d", ("ro", "rr", "rh"), tuple(f for f in ("ro", "rr", "rh") if f != one)))
     points = []
     for inputs, mode, fs, real in plan:
         name = f"{inputs} {mode} {'+'.join(f.upper() for f in fs)} realistic={'+'.join(real) or '-'}"
@@ -59,5 +68,6 @@ def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi
                    batch_size=256, progress=step(name), name=name, source=src)
         points.append({"inputs": inputs, "orientation": mode, "features": list(fs), "realistic": list(real),
                        "study": res.to_dict()})
-    return {"points": points, "synthesis": summaries, "noise": noise, "seed": seed, "k": k,
+    return {"points": points, "synthesis": summaries, "noise": base.noise, "model": base.to_dict(), "seed": seed,
+            "k": k,
             "query_every": query_every, "rows": db.n_rows, "elapsed_s": time.perf_counter() - t0}
