@@ -195,6 +195,17 @@ def test_cli_synth_inputs_and_evaluate_virtual(tmp_path, capsys):
     code, out, err = run_main(capsys, "reconstruct", "evaluate", "--db", str(db_path), "--test-dir", str(one),
                               "--json", str(tmp_path / "x.json"), "--inputs", "virtual", "--noise", "nope")
     assert code != 0 and "nope" in (out + err)
+    study = tmp_path / "study.json"
+    code, out, err = run_main(capsys, "reconstruct", "experiment", "realistic", "--db", str(db_path), "--json",
+                              str(study), "--k", "2", "--query-every", "3", "--headline", "--seed", "2")
+    assert code == 0, err
+    res = json.loads(study.read_text())
+    assert [(p["inputs"], p["orientation"]) for p in res["points"]] == [("ideal", "-"), ("virtual", "9d"),
+                                                                         ("virtual", "6d")]
+    assert res["seed"] == 2 and {f["family"] for f in res["points"][0]["study"]["folds"]} == {
+        "walking", "running", "greeting"}
+    ideal, virtual = (p["study"]["average"]["position_error_cm"] for p in res["points"][:2])
+    assert ideal != virtual
 
 
 def test_feature_table_and_budget_source(motion):

@@ -302,11 +302,14 @@ def realistic_cmd(
     warmup_s: Annotated[float, typer.Option("--warmup-s", min=0.0, help="Still stance before each take, in s "
                                                                         "(0: align and calibrate on the first "
                                                                         "second of the motion).")] = 3.0,
+    headline: Annotated[bool, typer.Option("--headline", help="Only RO+RR+RH: ideal, 9D and 6D (no other "
+                                                              "combinations, no budget).")] = False,
 ) -> None:
     """Ideal versus realistic features (issue 21) on the leave-one-task-family-out folds: RO, RO+RR, RO+RH and all
     with ideal and virtual 9D features, all with 6D orientations, and the error budget (one feature type realistic
     at a time). Errors in cm and degrees; needs the database's BVH files (the sensors are simulated on them)."""
     from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.experiments import FEATURE_SETS
     from inertia.reconstruct.protocols import motion_loader
     from inertia.reconstruct.realistic import RealisticModel
     from inertia.reconstruct.realistic_study import feature_study
@@ -319,7 +322,8 @@ def realistic_cmd(
     database = ShapeDatabase.load(db)
     with counted("realistic features study") as progress:
         res = feature_study(database, motion_loader(database), noise=noise, seed=seed, k=k, model=model,
-                            query_every=query_every, search=finder, progress=lambda _w, d, t: progress(d, t))
+                            query_every=query_every, search=finder, progress=lambda _w, d, t: progress(d, t),
+                            budget=not headline, feature_sets=[("ro", "rr", "rh")] if headline else FEATURE_SETS)
     _write_json(json_out, res)
     for p in res["points"]:
         a = p["study"]["average"]

@@ -9,7 +9,7 @@ features of every database row are synthesised once per orientation mode (:func:
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -23,14 +23,14 @@ __all__ = ["feature_study"]
 
 def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi160", seed: int = 0, k: int = 33,
                   query_every: int = 5, search: NeighbourSearch | None = None, budget: bool = True,
-                  model: RealisticModel | None = None,
+                  model: RealisticModel | None = None, feature_sets: Sequence[Sequence[str]] = FEATURE_SETS,
                   progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
     """Run the study; returns ``{"points": [{"inputs", "orientation", "features", "realistic", "study"}], ...}``
     with each point's :class:`~inertia.reconstruct.results.StudyResult` as a dict (per family and averaged).
 
     ``model``: the error models (its ``orientation`` is set to 9D and 6D in turn; default
     ``RealisticModel(noise=noise)``). The budget has two halves: one type realistic and the others ideal, and one
-    type ideal and the others realistic."""
+    type ideal and the others realistic. ``feature_sets``: the combinations compared ideal versus realistic 9D."""
     base = RealisticModel(noise=noise) if model is None else model
     t0 = time.perf_counter()
 
@@ -50,7 +50,7 @@ def feature_study(db: Any, motion_of: Callable[[int], Any], *, noise: str = "bmi
                                                       progress=tp)
         summaries[mode]["synthesis_s"] = time.perf_counter() - t1
     plan: list[tuple[str, str, tuple[str, ...], tuple[str, ...]]] = []
-    for fs in FEATURE_SETS:
+    for fs in (tuple(f) for f in feature_sets):
         plan.append(("ideal", "-", fs, ()))
         plan.append(("virtual", "9d", fs, fs))
     plan.append(("virtual", "6d", ("ro", "rr", "rh"), ("ro", "rr", "rh")))
