@@ -46,9 +46,9 @@ from inertia.core.results import ResultMixin
 from inertia.orientation import estimate_orientation
 from inertia.orientation.alignment import align_heading_once
 from inertia.reconstruct.features import SENSORS, Features, check_sensors, ideal_features, sensor_pairs
-from inertia.sensors import UwbModel, isa_altitude, isa_pressure, preset, thesis_sites, virtual_imu
+from inertia.sensors import UwbModel, isa_altitude, isa_pressure, preset, sensor_pose, thesis_sites, virtual_imu
 from inertia.sensors.baro_drift import BaroModel
-from inertia.sensors.blocking import BODY_CAPSULES, blocked_path, capsule_points
+from inertia.sensors.blocking import BODY_CAPSULES, blocked_path, body_blocked_ranges, capsule_points
 from inertia.sensors.noise import ImuNoise
 
 __all__ = ["RealisticFeatures", "RealisticModel", "calibrated", "feature_errors", "feature_table", "mix_features",
@@ -204,8 +204,6 @@ def _orientations(motion: Any, model: RealisticModel, seed: np.random.SeedSequen
 
 
 def _sensor_positions(motion: Any, sensors: Sequence[str]) -> NDArray[np.float64]:
-    from inertia.sensors import sensor_pose
-
     by = {p.name: p for p in thesis_sites(motion)}
     out = []
     for s in sensors:
@@ -231,8 +229,6 @@ def _ranges(motion: Any, model: RealisticModel, seed: np.random.SeedSequence, se
             blk = blocked_path(pos[:, i], pos[:, j], a0[:, keep], a1[:, keep], radii[keep])
         else:
             blk = np.zeros(d.shape, dtype=bool)
-        from inertia.sensors.blocking import body_blocked_ranges
-
         out.append(body_blocked_ranges(d, blk, model.uwb, np.random.default_rng(kid)))
         frac[f"{a}-{b}"] = float(blk[n_w:].mean())
     return np.stack(out, axis=1), frac
