@@ -37,6 +37,9 @@ NoiseOpt = Annotated[str, typer.Option("--noise", help="IMU noise preset for vir
                                                        "calibrated out.")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the virtual sensors' errors.")]
 OrientOpt = Annotated[str, typer.Option("--orientation", help="Virtual orientations: 9d (with magnetometer) or 6d.")]
+QueryEveryOpt = Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family is a "
+                                                                         "query (1: all).")]
+StudyJsonOpt = Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")]
 
 
 def _model(noise: str, orientation: str):
@@ -251,12 +254,11 @@ def synth_inputs(
 @experiment.command("loto")
 def loto_cmd(
     db: DbOpt,
-    json_out: Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")],
+    json_out: StudyJsonOpt,
     k: KOpt = 33,
     features: FeatOpt = "ro,rr,rh",
     sensors: SensOpt = ALL_SENSORS,
-    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
-                                                                          "is a query (1: all).")] = 1,
+    query_every: QueryEveryOpt = 1,
     bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
                                                                             "query (0: off).")] = 10,
     family: Annotated[list[str] | None, typer.Option("--family", help="Only these families (repeatable).")] = None,
@@ -288,12 +290,11 @@ def loto_cmd(
 @experiment.command("realistic")
 def realistic_cmd(
     db: DbOpt,
-    json_out: Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")],
+    json_out: StudyJsonOpt,
     k: KOpt = 33,
     noise: NoiseOpt = "bmi160",
     seed: SeedOpt = 0,
-    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
-                                                                          "is a query (1: all).")] = 5,
+    query_every: QueryEveryOpt = 5,
     search: SearchOpt = "fast",
     uncalibrated: Annotated[bool, typer.Option("--uncalibrated", help="Keep the preset's turn-on biases, scale and "
                                                                       "cross-axis errors (datasheet tolerances).")]
@@ -340,8 +341,7 @@ def sweep_cmd(
     k: KOpt = 33,
     features: FeatOpt = "ro,rr,rh",
     sensors: SensOpt = ALL_SENSORS,
-    query_every: Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family "
-                                                                          "is a query.")] = 10,
+    query_every: QueryEveryOpt = 10,
     bounds_every: Annotated[int, typer.Option("--bounds-every", min=0, help="Relative accuracy on every n-th "
                                                                             "query (0: off).")] = 0,
 ) -> None:
