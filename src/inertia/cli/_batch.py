@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import typer
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
@@ -100,3 +101,14 @@ def summary_tables(result: Any) -> list[Table]:
             failed.add_row(escape(name), escape(f.error["type"] + kind), escape(f.error["message"]))
         tables.append(failed)
     return tables
+
+
+def exit_if_failed(result: Any, err_console: Any, *listed_in: str | Path) -> None:
+    """Exit with code 1 after an error line when any input of a batch run failed: ``error: F of N inputs failed
+    (listed above and in ...)``, naming the files (a manifest, a summary table) that list the failures too."""
+    if not result.n_failed:
+        return
+    where = " and in ".join(str(p) for p in listed_in)
+    err_console.print(f"error: {result.n_failed} of {len(result.outcomes)} inputs failed (listed above and in "
+                      f"{where})", markup=False, highlight=False)
+    raise typer.Exit(code=1)

@@ -177,10 +177,7 @@ def classify(model_path: Annotated[Path, typer.Option("--model", help="A model w
         console.print(t)
     say(f"{len(ok)} recordings summarised in {table}; manifest {result.manifest}; wall time "
         f"{result.wall_time_s:.1f} s")
-    if result.n_failed:
-        err_console.print(f"error: {result.n_failed} of {len(result.outcomes)} inputs failed (listed above, in "
-                          f"{table} and in {result.manifest})", markup=False, highlight=False)
-        raise typer.Exit(code=1)
+    _batch.exit_if_failed(result, err_console, table, result.manifest)
 
 
 @app.command()

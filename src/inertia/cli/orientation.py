@@ -98,10 +98,7 @@ def estimate(
         say(f"{warned} input(s) raised warnings: listed per input in the manifest")
     say(f"{result.n_done + result.n_skipped} outputs in {result.out_dir}; manifest {result.manifest}; "
         f"wall time {result.wall_time_s:.1f} s")
-    if result.n_failed:
-        err_console.print(f"error: {result.n_failed} of {len(result.outcomes)} inputs failed (listed above and in "
-                          f"{result.manifest})", markup=False, highlight=False)
-        raise typer.Exit(code=1)
+    _batch.exit_if_failed(result, err_console, result.manifest)
 
 
 @app.command()
