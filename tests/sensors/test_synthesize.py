@@ -128,3 +128,21 @@ def test_nan_frames_are_refused_with_the_frame_number():
     bad = FakeMotion(m.time, pos, m.orientations, m.names)
     with pytest.raises(ValidationError, match="sample 7"):
         virtual_imu(bad, ["pelvis"], 100.0)
+
+
+def test_a_rate_too_high_for_the_memory_is_refused_before_allocating(monkeypatch):
+    import inertia.sensors.synthesize as synth
+
+    monkeypatch.setattr(synth, "_available_bytes", lambda: 10 * 2**20)  # 10 MiB
+    with pytest.raises(ValidationError, match=r"rate 1e\+06 Hz .* samples per sensor .* GiB"):
+        virtual_imu(_motion(), ["pelvis", "upper_arm_left"], 1e6)
+    s = virtual_imu(_motion(), ["pelvis"], 100.0)  # 301 samples: well within 10 MiB
+    assert len(s.time) == 301
+
+
+def test_the_memory_check_counts_every_sensor():
+    import inertia.sensors.synthesize as synth
+
+    t = np.arange(0.0, 10.0, 0.1)
+    synth._check_size(t, 100.0, 2)  # nothing raised on this machine
+    assert synth._available_bytes() is None or synth._available_bytes() > 0

@@ -58,6 +58,34 @@ class VirtualSignals(ResultMixin):
     baro: NDArray[np.float64] | None = None
 
 
+_PEAK_FLOATS_PER_SAMPLE = 40
+"""Peak working floats per sample and sensor of :func:`virtual_imu` (33 measured by tracemalloc, with a margin)."""
+
+
+def _available_bytes() -> int | None:
+    """Physical memory available now (bytes), or ``None`` where the platform does not say (not Linux)."""
+    import os
+
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _check_size(time: NDArray[np.float64], rate: float, n_sensors: int) -> None:
+    """Refuse a synthesis whose working memory would exceed what the machine has (instead of running out)."""
+    if time.size == 0 or not np.isfinite(rate) or rate <= 0:
+        return
+    n = int((time[-1] - time[0]) * rate) + 1
+    need = n * max(n_sensors, 1) * 8 * _PEAK_FLOATS_PER_SAMPLE
+    have = _available_bytes()
+    if have is not None and need > have:
+        raise ValidationError(
+            f"rate {rate:g} Hz over the motion's {time[-1] - time[0]:g} s gives {n:,} samples per sensor for "
+            f"{n_sensors} sensors: about {need / 2**30:.1f} GiB of working memory, more than the "
+            f"{have / 2**30:.1f} GiB available; lower the rate or synthesise a slice of the motion")
+
+
 def _rngs(seed: int | np.random.SeedSequence | None, n: int) -> list[np.random.SeedSequence]:
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     return ss.spawn(n)
@@ -166,6 +194,7 @@ def virtual_imu(
     pls = _normalise_placements(placements)
     model = preset(noise)
     time = np.asarray(motion.time, dtype=np.float64)
+    _check_size(time, float(rate), len(pls))
     kids = _rngs(seed, len(pls) + 1)
     chans: dict[str, Channel] = {}
     truth_pos: dict[str, NDArray[np.float64] | None] = {}
