@@ -258,3 +258,24 @@ def test_pipeline_parameters(cohort, tmp_path):
     path = out.save(tmp_path / "r00.npz.summary.json")
     assert (tmp_path / "r00.npz.labels.csv").read_text().startswith("start_s,end_s,label\n")
     assert RecordingSummary.from_json(path) == out.summary
+
+
+def test_a_failed_rerun_leaves_no_labels_of_the_earlier_run(cohort, tmp_path):
+    import shutil
+
+    from inertia.activity.streaming import ClassifyPipeline
+    from inertia.batch import run_batch
+
+    src = tmp_path / "in"
+    src.mkdir()
+    rec = src / "r00.npz"
+    shutil.copy(cohort.folder / "r00.npz", rec)
+    out = tmp_path / "out"
+    pipe = ClassifyPipeline(str(cohort.model))
+    first = run_batch([src], pipe, out, suffix=".summary.json", backend="sequential")
+    labels, summary = out / "r00.npz.labels.csv", out / "r00.npz.summary.json"
+    assert first.n_done == 1 and labels.is_file() and summary.is_file()
+    rec.write_bytes(b"not a recording any more")  # the input changed: the re-run processes it again, and fails
+    second = run_batch([src], pipe, out, suffix=".summary.json", backend="sequential")
+    assert second.n_failed == 1
+    assert not labels.exists() and not summary.exists()  # neither the summary nor its labels of the first run stays

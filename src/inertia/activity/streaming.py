@@ -394,6 +394,13 @@ def _prefetched(items: Iterator[Any]) -> Iterator[Any]:
             yield item
 
 
+def labels_path(summary_path: str | PathLike[str]) -> Path:
+    """``<name>.labels.csv`` beside the summary ``<name>.summary.json``."""
+    p = Path(summary_path)
+    stem = p.name[: -len(".summary.json")] if p.name.endswith(".summary.json") else p.stem
+    return p.with_name(stem + ".labels.csv")
+
+
 @dataclass
 class CohortOutput:
     """One recording's outputs: ``save(path)`` writes the labels CSV beside the summary JSON ``path``."""
@@ -410,8 +417,7 @@ class CohortOutput:
         """Write ``<name>.labels.csv`` (the track with non-wear marked), then the summary at ``path``
         (``<name>.summary.json``)."""
         p = Path(path)
-        stem = p.name[: -len(".summary.json")] if p.name.endswith(".summary.json") else p.stem
-        self.track.to_csv(p.with_name(stem + ".labels.csv"))
+        self.track.to_csv(labels_path(p))
         self.summary.to_json(p)
         return p
 
@@ -455,6 +461,10 @@ class ClassifyPipeline:
         ``chunk_rows``, which changes memory, not results."""
         return {"model_path": self.model_path, "model_sha256": self.model_sha256, "nodes": [list(p) for p in
                                                                                             self.nodes]}
+
+    def companions(self, output: str | PathLike[str]) -> list[Path]:
+        """The files written beside ``output`` (the summary): its labels CSV, which a failed re-run removes too."""
+        return [labels_path(output)]
 
     def __call__(self, path: str | PathLike[str]) -> CohortOutput:
         """Classify and summarise the recording at ``path``."""

@@ -140,8 +140,12 @@ def _write(result: Any, out: Path) -> None:
 
 
 def _remove_stale(task: Task) -> None:
-    """After a failure: what an earlier run left for this input (another input version or parameters) goes."""
-    for p in (Path(task.record), Path(task.output)):
+    """After a failure: what an earlier run left for this input (another input version or parameters) goes: the
+    record, the output and the files the pipeline writes beside it (its optional ``companions(output)`` method
+    lists them), so no output of an earlier run stands beside this run's failure."""
+    companions = getattr(task.pipeline, "companions", None)
+    extra = [Path(p) for p in companions(Path(task.output))] if callable(companions) else []
+    for p in (Path(task.record), Path(task.output), *extra):
         with contextlib.suppress(OSError):
             p.unlink()
 
