@@ -1,4 +1,4 @@
-"""The augmented database: exact size, seeded, every copy a distinct consistent pose, folds hold out copies."""
+"""The augmented database without mirrors: exact size, seeded, distinct consistent poses, folds hold out copies."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from inertia.reconstruct.augment import augmented_database, database_bytes
 
 
 def test_copies_are_distinct_consistent_poses(db):
-    big = augmented_database(db, 2 * db.n_rows + 7, seed=3)
+    big = augmented_database(db, 2 * db.n_rows + 7, seed=3, mirror=False)
     assert big.n_rows == 2 * db.n_rows + 7
     np.testing.assert_array_equal(big.shapes[: db.n_rows], db.shapes)
     copy = big.shapes[db.n_rows: 2 * db.n_rows]
@@ -22,9 +22,9 @@ def test_copies_are_distinct_consistent_poses(db):
     rows = np.array([db.n_rows + 4, 2 * db.n_rows + 3])
     rec = Reconstructor(big, k=1).reconstruct(big.features(rows))
     assert rec.neighbours[:, 0].tolist() == rows.tolist()
-    again = augmented_database(db, 2 * db.n_rows + 7, seed=3)
+    again = augmented_database(db, 2 * db.n_rows + 7, seed=3, mirror=False)
     np.testing.assert_array_equal(again.shapes, big.shapes)
-    assert not np.array_equal(augmented_database(db, db.n_rows + 5, seed=4).shapes[-5:], big.shapes[-5:])
+    assert not np.array_equal(augmented_database(db, db.n_rows + 5, seed=4, mirror=False).shapes[-5:], big.shapes[-5:])
     assert database_bytes(big) > database_bytes(db)
     held = big.without([0])
     assert not np.isin(held.recording, [0]).any()
