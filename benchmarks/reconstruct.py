@@ -7,7 +7,7 @@ as JSON.
 Ideal features, 5 sensors, k = 33, all features (RO+RR+RH), on the Bandai database with the ``running`` family
 held out, as in its leave-one-task-family-out fold (N = 80,837 training rows; queries: every 10th running frame).
 For each database size (``base`` = those rows; larger sizes by :func:`inertia.reconstruct.augment.augmented_database`
-from them, seed 0):
+from them, seed 0: the rows, their left/right mirrors, then 1-degree perturbed copies of both):
 
 - ``reference``: the straightforward float64 path of part 1 (``ExhaustiveSearch`` over ``ThesisKernel``, batches
   of 64), the plain baseline, on ``--ref-frames`` queries, timed in the same run;
@@ -26,6 +26,17 @@ candidates re-ranked with the stated bound) with the exact one on the leave-one-
 database, on every ``Q``-th frame of each held-out family: recall of the exact 33 neighbours, e^P and e^O of both,
 throughput of both (``--approx-only`` skips the sizes).
 
+``--scale N`` (N = 10,000,000 in the docs) builds N rows as above chunk by chunk
+(:func:`inertia.reconstruct.scale.build_store`: float32 features, shapes in ``--scale-dir``/shapes.npy read back
+memory-mapped; peak RSS stays a few GiB where the float64 database would hold 13.4 GiB) and measures the approximate
+search there against the exact one in the same run: the exact ``FastSearch`` on ``--scale-exact`` fixed queries (the
+first held-out running frames; latency per frame), the ``ApproxSearch`` index build, batch frames/s on ``--frames``
+queries, online latency on ``--online``, recall of the exact 33 neighbours and e^P / e^O of both on the sample,
+memory per part and the peak RSS.
+
+``--augment N`` only builds ``augmented_database`` of N rows: build time, bytes, distinct rows, the mirror's
+reflections and the skeletons' left/right asymmetry.
+
 ``--part1-ref-frames`` also times the one-row-at-a-time reference of the tests (``tests/reconstruct/reference.py``)
 at the base size (minutes per frame). The load average is printed before and after: the machine is shared.
 """
@@ -34,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -142,6 +154,121 @@ def run_approx(train, feats, exact_rec, a) -> dict:
     return out
 
 
+def _errors(db, rows, q_hat) -> dict:
+    from inertia.body import forward_kinematics
+    from inertia.reconstruct.metrics import body_segments, orientation_error, position_error
+
+    seg = body_segments(db.skeleton, db.reference)
+    q = db.global_orientations(rows)
+    e_p = []
+    for i, r in enumerate(rows):
+        sk = db.skeleton_of(int(db.recording[r]))
+        p_hat = forward_kinematics(sk, q_hat[i: i + 1], anchor=db.reference)
+        p = forward_kinematics(sk, q[i: i + 1], anchor=db.reference)
+        e_p.append(float(position_error(p_hat, p, seg)[0]))
+    return {"position_error_cm": 100 * float(np.mean(e_p)),
+            "orientation_error_deg": float(np.degrees(orientation_error(q_hat, q, seg).mean()))}
+
+
+def distinct_hashed(shapes, chunk: int = 1_000_000) -> int:
+    """Distinct rows of a large ``(N, ...)`` float32 array by a 64-bit hash of each row's bytes (memory: 8 B/row)."""
+    mult = np.random.default_rng(0).integers(1, 2**63, int(np.prod(shapes.shape[1:])), dtype=np.uint64) | np.uint64(1)
+    hashes = np.empty(shapes.shape[0], np.uint64)
+    with np.errstate(over="ignore"):
+        for s in range(0, shapes.shape[0], chunk):
+            bits = np.ascontiguousarray(shapes[s: s + chunk]).reshape(-1, len(mult)).view(np.uint32)
+            hashes[s: s + chunk] = (bits.astype(np.uint64) * mult).sum(axis=1)
+    return len(np.unique(hashes))
+
+
+def run_scale(db, base, rows, feats, a) -> dict:
+    from inertia.reconstruct.approx import ApproxSearch
+    from inertia.reconstruct.features import SENSORS
+    from inertia.reconstruct.scale import Prebuilt, build_store
+
+    n = a.scale
+    out: dict = {"rows": n, "from_rows": base.n_rows, "load_average_before": os.getloadavg()}
+    t = time.perf_counter()
+    store = build_store(base, n, a.scale_dir, seed=0, chunk=250_000)
+    out["build_s"] = time.perf_counter() - t
+    out["build_rows_per_s"] = n / out["build_s"]
+    out["load_average_after_build"] = os.getloadavg()
+    out["peak_rss_after_build_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    out["bytes"] = store.nbytes()
+    out["float64_database_bytes_would_be"] = int(n * database_bytes(base) / base.n_rows)
+    out["distinct_rows_by_shape_hash"] = distinct_hashed(store.shapes)
+    sample = feats.slice(0, a.scale_exact)
+    exact = Reconstructor(store.database, k=33, search=Prebuilt(FastSearch(), store.fast), batch_size=256)
+    exact.reconstruct(feats.slice(0, 2))  # compile / load numba's cache
+    lat, nbs, qs = [], [], []
+    for i in range(sample.n_frames):
+        t = time.perf_counter()
+        r = exact.reconstruct(sample.slice(i, i + 1))
+        lat.append(1e3 * (time.perf_counter() - t))
+        nbs.append(r.neighbours[0])
+        qs.append(r.orientations[0])
+    ex_nb, ex_q = np.array(nbs), np.array(qs)
+    out["exact"] = {"path": "FastSearch online, frame by frame", "frames": sample.n_frames,
+                    "median_ms": float(np.median(lat)), "p99_ms": float(np.percentile(lat, 99)),
+                    **_errors(db, rows[: sample.n_frames], ex_q)}
+    search = ApproxSearch(n_candidates=a.approx_candidates, nlist=a.scale_nlist, nprobe=32)
+    t = time.perf_counter()
+    prepared = search.prepare_arrays(SENSORS, *store.approx_arrays(), store.heights)
+    out["approx_build_s"] = time.perf_counter() - t
+    out["load_average_after_index"] = os.getloadavg()
+    idx = prepared.index
+    out["approx"] = {"n_candidates": a.approx_candidates, "nlist": idx.nlist, "nprobe": idx.nprobe,
+                     "index_bytes": int(idx.ntotal * (idx.d * 4 + 8))}
+    recon = Reconstructor(store.database, k=33, search=Prebuilt(search, prepared), batch_size=256)
+    recon.reconstruct(feats.slice(0, 2))
+    n_b = min(a.frames, feats.n_frames)
+    times = []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        recon.reconstruct(feats.slice(0, n_b))
+        times.append(time.perf_counter() - t)
+    out["approx"]["batch"] = {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times}
+    lat = []
+    for i in range(min(a.online, feats.n_frames)):
+        f1 = feats.slice(i, i + 1)
+        t = time.perf_counter()
+        recon.reconstruct(f1)
+        lat.append(1e3 * (time.perf_counter() - t))
+    out["approx"]["online"] = {"frames": len(lat), "median_ms": float(np.median(lat)),
+                               "p99_ms": float(np.percentile(lat, 99))}
+    ap = recon.reconstruct(sample)
+    out["approx"]["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
+                                                            zip(ap.neighbours, ex_nb, strict=True)]))
+    out["approx"].update(_errors(db, rows[: sample.n_frames], ap.orientations))
+    out["load_average_after"] = os.getloadavg()
+    out["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return out
+
+
+def run_augment(base, n) -> dict:
+    """Build time, bytes and distinct rows of ``augmented_database(base, n, seed=0)``."""
+    from inertia.reconstruct.augment import database_mirror_map
+    from inertia.reconstruct.mirror import rest_asymmetry
+
+    mm = database_mirror_map(base)
+    out: dict = {"from_rows": base.n_rows, "load_average_before": os.getloadavg(),
+                 "reflections": dict(zip(base.skeleton.names, mm.reflections, strict=True)),
+                 "rest_asymmetry_m": [rest_asymmetry(sk, mm, base.reference) for sk in base.skeletons]}
+    t = time.perf_counter()
+    big = augmented_database(base, n, seed=0)
+    out.update(build_s=time.perf_counter() - t, rows=big.n_rows, database_bytes=database_bytes(big),
+               augmented=big.metadata["augmented"])
+
+    def distinct(d) -> int:
+        flat = np.ascontiguousarray(np.round(np.concatenate([d.shapes.reshape(d.n_rows, -1), d.absolute], axis=1), 9))
+        return len(np.unique(flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1])))))
+
+    out["distinct_rows"] = distinct(big)
+    out["distinct_rows_of_the_shared_database"] = distinct(base)
+    out["load_average_after"] = os.getloadavg()
+    return out
+
+
 def approx_folds(db, every: int, n_candidates: int) -> dict:
     from inertia.reconstruct.approx import ApproxSearch
     from inertia.reconstruct.evaluate import evaluate_rows
@@ -189,6 +316,11 @@ def main() -> None:
     ap.add_argument("--approx-candidates", type=int, default=1024)
     ap.add_argument("--approx-only", action="store_true")
     ap.add_argument("--approx-sizes", action="store_true", help="also time the approximate search at each size")
+    ap.add_argument("--augment", type=int, default=0, help="only build this many rows: time, bytes, distinct rows")
+    ap.add_argument("--scale", type=int, default=0, help="rows of the chunked approximate case (e.g. 10000000)")
+    ap.add_argument("--scale-dir", type=Path, default=Path(".out/scale"))
+    ap.add_argument("--scale-exact", type=int, default=32, help="fixed queries of the exact search at --scale")
+    ap.add_argument("--scale-nlist", type=int, default=4096)
     a = ap.parse_args()
     out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()
@@ -207,8 +339,12 @@ def main() -> None:
     out["queries"] = {"held_out_family": "running", "available": len(rows)}
     if a.approx_every:
         out["approx_vs_exact"] = approx_folds(db, a.approx_every, a.approx_candidates)
+    if a.augment:
+        out["augment"] = run_augment(base, a.augment)
+    if a.scale:
+        out["scale"] = run_scale(db, base, np.flatnonzero(fam == "running")[::10], feats, a)
     sizes = {}
-    for s in ([] if a.approx_only else a.sizes.split(",")):
+    for s in ([] if a.approx_only or a.scale or a.augment else a.sizes.split(",")):
         if s == "base":
             train = base
         else:
@@ -229,6 +365,7 @@ def main() -> None:
         out["one_row_reference"] = {"frames": a.part1_ref_frames,
                                     "frames_per_s": a.part1_ref_frames / (time.perf_counter() - t)}
     out["load_average_after"] = os.getloadavg()
+    out["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
     emit({"benchmark": "reconstruct", **out})
 
 

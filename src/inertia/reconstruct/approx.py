@@ -125,20 +125,29 @@ class ApproxSearch:
                 raise ValidationError(f"{name} must be a positive integer, got {v!r}")
 
     def prepare(self, db: ShapeDatabase, sensors: Sequence[str]) -> ApproxPrepared:
+        ro = db.feature_ro(sensors)
+        rr = db.feature_rr(sensors)
+        c = db.relative_sensor_positions(sensors)
+        return self.prepare_arrays(sensors, ro, rr, c, _own_heights(db.absolute, c))
+
+    def prepare_arrays(self, sensors: Sequence[str], ro: NDArray[np.float32], rr: NDArray[np.float32],
+                       c: NDArray[np.float32], h: NDArray) -> ApproxPrepared:
+        """The index from the feature arrays of ``N`` rows: ``ro`` ``(N, B - 1, 4)``, ``rr`` ``(N, C(B, 2))`` m,
+        ``c`` ``(N, B - 1, 3)`` m (kept as float32: float32 arrays, views included, are not copied) and the rows'
+        own relative heights ``h`` ``(N, B - 1)`` m (used for the embedding only); rows are embedded and added
+        500,000 at a time, so this needs no float64 copy of all ``N`` rows (the path for 10 M rows)."""
         self._check()
         faiss = _faiss()
         if self.threads is not None:
             faiss.omp_set_num_threads(self.threads)
-        ro = db.feature_ro(sensors)
-        rr = db.feature_rr(sensors)
-        c = db.relative_sensor_positions(sensors)
-        h = _own_heights(db.absolute, c)
-        n = db.n_rows
+        n = rr.shape[0]
         rng = np.random.default_rng(self.seed)
         a, b = rng.integers(0, n, (2, min(n, 20000)))
-        sign = np.sign(np.sum(ro[a] * ro[b], axis=-1, keepdims=True))
-        top = [np.sqrt(np.sum((ro[a] - sign * ro[b]) ** 2, axis=(1, 2))).max(),
-               np.linalg.norm(rr[a] - rr[b], axis=1).max(), np.linalg.norm(h[a] - h[b], axis=1).max()]
+        ra, rb = ro[a].astype(np.float64), ro[b].astype(np.float64)
+        sign = np.sign(np.sum(ra * rb, axis=-1, keepdims=True))
+        top = [np.sqrt(np.sum((ra - sign * rb) ** 2, axis=(1, 2))).max(),
+               np.linalg.norm(rr[a].astype(np.float64) - rr[b], axis=1).max(),
+               np.linalg.norm(h[a].astype(np.float64) - h[b], axis=1).max()]
         w = np.asarray(self.weights, dtype=float)
         if w.shape != (3,) or not np.all(w > 0):
             raise ValidationError(f"weights must be three positive numbers (RO, RR, RH), got {self.weights!r}")
@@ -149,14 +158,17 @@ class ApproxSearch:
         quant = faiss.IndexFlatL2(dim)
         index = faiss.IndexIVFFlat(quant, dim, nlist)
         train = rng.choice(n, min(n, 64 * nlist), replace=False)
-        index.train(_embed(ro[train], rr[train], h[train], scale))
+        index.train(_embed(ro[train].astype(np.float64), rr[train].astype(np.float64), h[train], scale))
+        max_rr = max_c = 0.0
         for s in range(0, n, 500_000):
             e = slice(s, min(n, s + 500_000))
-            index.add(_embed(ro[e], rr[e], h[e], scale))
+            ro_e, rr_e, c_e = ro[e].astype(np.float64), rr[e].astype(np.float64), c[e].astype(np.float64)
+            index.add(_embed(ro_e, rr_e, h[e], scale))
+            max_rr = max(max_rr, float(np.linalg.norm(rr_e, axis=1).max()))
+            max_c = max(max_c, float(np.linalg.norm(c_e.reshape(len(c_e), -1), axis=1).max()))
         index.nprobe = min(self.nprobe, nlist)
-        return ApproxPrepared(tuple(sensors), index, ro.astype(np.float32), rr.astype(np.float32),
-                              c.astype(np.float32), scale, float(np.linalg.norm(rr, axis=1).max()),
-                              float(np.linalg.norm(c.reshape(n, -1), axis=1).max()))
+        return ApproxPrepared(tuple(sensors), index, ro.astype(np.float32, copy=False),
+                              rr.astype(np.float32, copy=False), c.astype(np.float32, copy=False), scale, max_rr, max_c)
 
     def candidates(self, prepared: ApproxPrepared, features: Features) -> NDArray[np.int64]:
         """Candidate rows ``(n_q, n_candidates)`` (``-1`` where the index found fewer)."""

@@ -150,7 +150,9 @@ def augmented_database(db: ShapeDatabase, n_rows: int, *, seed: int = 0, sigma_r
     seed : the seed of every random draw (and of the rows that settle the mirror's twist choices).
     sigma_rad : standard deviation of each component of a joint's perturbation rotation vector (rad).
     mirror : add the left/right mirrors (step 2 of the module docstring).
-    chunk : rows made at once (memory).
+    chunk : rows made at once (memory). Where rows come from several skeletons, the order of the draws, hence the
+        copies, depends on it: keep it to reproduce a database (:func:`inertia.reconstruct.scale.build_store` uses
+        250,000; this function 100,000).
     progress : ``(rows done, n_rows)``.
     """
     arrays: dict[str, list[NDArray]] = {a: [] for a in _NAMES}
