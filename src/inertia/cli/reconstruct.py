@@ -333,6 +333,67 @@ def realistic_cmd(
             f"{a['orientation_error_deg']:.2f} deg (mean over families)")
 
 
+@experiment.command("robust")
+def robust_cmd(
+    db: DbOpt,
+    json_out: StudyJsonOpt,
+    table: Annotated[Path, typer.Option("--table", help="Realistic feature table (.npz) of every database row: read "
+                                                        "when it exists, else synthesised (about 2 minutes on "
+                                                        "Bandai) and written there.")],
+    k: KOpt = 33,
+    noise: NoiseOpt = "bmi160",
+    seed: SeedOpt = 0,
+    query_every: QueryEveryOpt = 6,
+    inner_recordings: Annotated[int, typer.Option("--inner-recordings", min=1, help="Inner folds use every n-th "
+                                                                                    "recording (whole takes) of "
+                                                                                    "each training family.")] = 8,
+    variant: Annotated[list[str] | None, typer.Option("--variant", help="plain, gamma, reject, temporal, combined "
+                                                                        "(repeatable; default all).")] = None,
+    family: Annotated[list[str] | None, typer.Option("--family", help="Only these held-out families "
+                                                                      "(repeatable).")] = None,
+    search: SearchOpt = "fast",
+) -> None:
+    """Robust matching (issue 21, item 2) against the plain method on the leave-one-task-family-out folds with
+    realistic features: per-feature gamma, range rejection (threshold in m) and temporal consistency, each chosen by
+    nested cross-validation on the training families only. Errors in cm and degrees."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.robust_study import VARIANTS, load_table, robust_study, save_table
+    from inertia.reconstruct.searches import search_named
+
+    check_output(json_out, "--json")
+    _search(search_named, search)
+    variants = list(variant) if variant else list(VARIANTS)
+    bad = [v for v in variants if v not in VARIANTS]
+    if bad:
+        raise typer.BadParameter(f"unknown variant(s) {bad}: choose from {', '.join(VARIANTS)}",
+                                 param_hint="--variant")
+    database = ShapeDatabase.load(db)
+    if table.exists():
+        tab, summary = load_table(table, database.n_rows)
+        say(f"{table}: realistic features of {tab.n_frames} rows (seed {summary.get('seed')})")
+    else:
+        from inertia.reconstruct.protocols import motion_loader
+        from inertia.reconstruct.realistic import feature_table
+
+        check_output(table, "--table", suffixes=(".npz",))
+        with counted("synthesising the realistic features") as progress:
+            tab, summary = feature_table(database, motion_loader(database), _model(noise, "9d"), seed,
+                                         progress=progress)
+        save_table(tab, table, summary)
+    with counted("robust matching study") as progress:
+        res = robust_study(database, tab, k=k, query_every=query_every, inner_recordings=inner_recordings,
+                           search_of=lambda: search_named(search), variants=variants, families=family,
+                           progress=lambda _f, d, n: progress(d, n))
+    res["table"] = {"path": str(table), "seed": summary.get("seed"), "model": summary.get("model")}
+    _write_json(json_out, res)
+    for f in res["folds"]:
+        say(f"{f['family']:10s} " + ", ".join(f"{v} {s['position_error_cm']:.2f}" for v, s in f["scores"].items())
+            + " cm")
+    say("mean over families: " + ", ".join(f"{v} e^P {m['position_error_cm']:.2f} cm e^O "
+                                           f"{m['orientation_error_deg']:.2f} deg" for v, m in res["mean"].items())
+        + f"; {res['elapsed_s']:.0f} s")
+
+
 @experiment.command("sweep")
 def sweep_cmd(
     over: Annotated[str, typer.Argument(help="k | features | sensors")],
