@@ -138,7 +138,7 @@ def test_masked_search_is_the_distance_on_kept_pairs(db, query):
     mask[[0, 5]] = False
     from inertia.reconstruct.robust import _neighbours
 
-    rows, _ = _neighbours(recon, f, 4, recon.gamma, mask)
+    rows, _ = _neighbours(recon.search, recon._prepared, db.n_rows, f, 4, recon.gamma, mask)
     d = np.linalg.norm(f.ranges[:, None, mask] - db.feature_rr(recon.sensors)[None, :, mask], axis=2)
     np.testing.assert_array_equal(rows, np.argsort(d, axis=1, kind="stable")[:, :4])
 
@@ -226,3 +226,54 @@ def test_cli_experiment_robust(tmp_path, capsys, family_db):
                             "--table", str(tmp_path / "table.npz"), "--json", str(tmp_path / "r2.json"),
                             "--variant", "bogus")
     assert code != 0 and "bogus" in err
+
+
+@pytest.mark.parametrize("make", SEARCHES)
+def test_robust_search_in_the_runtime(db, query, make):
+    """As a search of the runtime: off, the plain neighbours; with both steps, robust_reconstruct's over one take,
+    whatever the batch size (the temporal chain runs across batches)."""
+    from inertia.reconstruct.robust import RobustSearch
+
+    plain = Reconstructor(db, k=5, search=make()).reconstruct(query)
+    off = Reconstructor(db, k=5, search=RobustSearch(make())).reconstruct(query)
+    np.testing.assert_array_equal(off.neighbours, plain.neighbours)
+    opt = RobustOptions(range_threshold_m=0.1, temporal_weight=2.0)
+    biased = _biased(query, 3, 0.7)
+    ref = robust_reconstruct(Reconstructor(db, k=5, search=make()), biased, opt)
+    via = Reconstructor(db, k=5, search=RobustSearch(make(), opt), batch_size=7).reconstruct(biased)
+    np.testing.assert_array_equal(via.neighbours, ref.neighbours)
+    np.testing.assert_allclose(via.orientations, ref.orientations, atol=1e-12)
+    with pytest.raises(ValidationError, match="fast or the exact"):
+        RobustSearch(object())
+
+
+def test_cli_run_and_evaluate_robust_options(tmp_path, capsys, motions):
+    from inertia.body import Motion
+
+    data = tmp_path / "data"
+    data.mkdir()
+    for i, m in enumerate(motions[:4]):
+        m.to_bvh(data / f"dataset-1_{m.labels['task']}_normal_{i + 1:03d}.bvh")
+    test = tmp_path / "test"
+    test.mkdir()
+    motions[5].to_bvh(test / "dataset-1_kick_normal_009.bvh")
+    code, _, err = run_main(capsys, "reconstruct", "build-db", str(data), "--out", str(tmp_path / "db.npz"))
+    assert code == 0, err
+    common = ["--db", str(tmp_path / "db.npz"), "--k", "3"]
+    js = tmp_path / "e.json"
+    code, _, err = run_main(capsys, "reconstruct", "evaluate", *common, "--test-dir", str(test), "--json", str(js),
+                            "--bounds-every", "0", "--gamma", "ro=1,rr=0.5,rh=0.25", "--range-threshold", "0.2",
+                            "--temporal-weight", "1")
+    assert code == 0, err
+    res = json.loads(js.read_text())
+    assert res["robust"] == {"range_threshold_m": 0.2, "temporal_weight": 1.0}
+    assert res["settings"]["gamma"] == {"ro": 1.0, "rr": 0.5, "rh": 0.25}
+    assert res["settings"]["search"] == "RobustSearch"
+    kick = str(test / "dataset-1_kick_normal_009.bvh")
+    code, _, err = run_main(capsys, "reconstruct", "run", *common, "--input", kick,
+                            "--out", str(tmp_path / "r.bvh"), "--temporal-weight", "2")
+    assert code == 0, err
+    assert Motion.from_bvh(tmp_path / "r.bvh").n_frames == motions[5].n_frames
+    code, out, err = run_main(capsys, "reconstruct", "run", *common, "--input", kick,
+                              "--out", str(tmp_path / "r2.bvh"), "--gamma", "ro=2")
+    assert code != 0 and "--gamma" in out + err

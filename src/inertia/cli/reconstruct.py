@@ -40,6 +40,17 @@ OrientOpt = Annotated[str, typer.Option("--orientation", help="Virtual orientati
 QueryEveryOpt = Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family is a "
                                                                          "query (1: all).")]
 StudyJsonOpt = Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")]
+GammaOpt = Annotated[str | None, typer.Option("--gamma", help="Per-feature gamma of eq. 5.29, e.g. "
+                                                              "ro=1,rr=0.5,rh=0.25 (each in [0, 1]; overrides "
+                                                              "--features).")]
+RejectOpt = Annotated[float | None, typer.Option("--range-threshold", min=0.0, help="Drop a range longer than its "
+                                                                                   "neighbours' prediction by more "
+                                                                                   "than this, in m, and search "
+                                                                                   "again (issue 21).")]
+TemporalOpt = Annotated[float, typer.Option("--temporal-weight", min=0.0, help="Causal temporal consistency: "
+                                                                               "weight per rad of mean segment "
+                                                                               "angle to the previous frame's "
+                                                                               "pose (0: off; issue 21).")]
 
 
 def _model(noise: str, orientation: str):
@@ -75,6 +86,39 @@ def _search(make, name: str):
 
     try:
         return make(name)
+    except ValidationError as e:
+        raise typer.BadParameter(str(e), param_hint="--search") from None
+
+
+def _gamma(features: str, gamma: str | None):
+    """``--gamma ro=1,rr=0.5`` as a dict (features not named get 0), else the ``--features`` list."""
+    if gamma is None:
+        return features
+    out = {"ro": 0.0, "rr": 0.0, "rh": 0.0}
+    for part in gamma.split(","):
+        name, _, value = part.partition("=")
+        name = name.strip().lower()
+        try:
+            v = float(value)
+        except ValueError:
+            v = float("nan")
+        if name not in out or not 0.0 <= v <= 1.0:
+            raise typer.BadParameter(f"expected feature=value pairs (ro, rr, rh; values in [0, 1]), got {part!r}",
+                                     param_hint="--gamma")
+        out[name] = v
+    return out
+
+
+def _robust(finder, range_threshold: float | None, temporal_weight: float):
+    """``finder`` wrapped in a :class:`~inertia.reconstruct.robust.RobustSearch` when a robust step is on."""
+    if range_threshold is None and temporal_weight == 0.0:
+        return finder
+    from inertia.core.errors import ValidationError
+    from inertia.reconstruct.robust import RobustOptions, RobustSearch
+
+    try:
+        return RobustSearch(finder, RobustOptions(range_threshold_m=range_threshold,
+                                                  temporal_weight=temporal_weight))
     except ValidationError as e:
         raise typer.BadParameter(str(e), param_hint="--search") from None
 
@@ -142,6 +186,9 @@ def evaluate(
     noise: NoiseOpt = "bmi160",
     seed: SeedOpt = 0,
     orientation: OrientOpt = "9d",
+    gamma: GammaOpt = None,
+    range_threshold: RejectOpt = None,
+    temporal_weight: TemporalOpt = 0.0,
 ) -> None:
     """Reconstruct every test motion against the database and score it; a test motion that is also in the
     database is left out of it for its own queries (the output lists these). --inputs virtual simulates the five
@@ -156,7 +203,8 @@ def evaluate(
     from inertia.reconstruct.searches import search_named
 
     check_output(json_out, "--json")
-    finder = _search(search_named, search)
+    finder = _robust(_search(search_named, search), range_threshold, temporal_weight)
+    weights = _gamma(features, gamma)
     database = ShapeDatabase.load(db)
     files = find_motion_files(test_dir)
     if not files:
@@ -164,12 +212,13 @@ def evaluate(
     motions = list(read_motions(files))
     features_of = _virtual(inputs, noise, seed, orientation)
     with counted("reconstructing") as progress:
-        res, _ = evaluate_motions(database, motions, k=k, gamma=features, sensors=sensors,
+        res, _ = evaluate_motions(database, motions, k=k, gamma=weights, sensors=sensors,
                                   bounds_every=bounds_every, progress=progress, search=finder, batch_size=256,
                                   features_of=features_of)
     out = res.flat()
     out["inputs"] = {"inputs": inputs, **({"noise": noise, "seed": seed, "orientation": orientation}
                                           if features_of else {})}
+    out["robust"] = {"range_threshold_m": range_threshold, "temporal_weight": temporal_weight}
     _write_json(json_out, out)
     m = res.metrics
     say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s ({search} search, batches of 256): "
@@ -190,6 +239,9 @@ def run(
     features: FeatOpt = "ro,rr,rh",
     sensors: SensOpt = ALL_SENSORS,
     search: SearchOpt = "fast",
+    gamma: GammaOpt = None,
+    range_threshold: RejectOpt = None,
+    temporal_weight: TemporalOpt = 0.0,
 ) -> None:
     """Reconstruct a full-body motion from a recording and write it as BVH (pelvis at the origin, or on the
     input's pelvis trajectory for a BVH input).
@@ -215,7 +267,8 @@ def run(
         rate = stream.rate or 30.0
     from inertia.reconstruct.searches import search_named
 
-    recon = Reconstructor(database, sensors=sensors, k=k, gamma=features, search=_search(search_named, search),
+    finder = _robust(_search(search_named, search), range_threshold, temporal_weight)
+    recon = Reconstructor(database, sensors=sensors, k=k, gamma=_gamma(features, gamma), search=finder,
                           batch_size=256)
     with counted("reconstructing") as progress:
         rec = recon.reconstruct(feats, progress=progress)

@@ -26,8 +26,9 @@ the ratios of the ``γ`` matter.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,10 +39,11 @@ from inertia.reconstruct._fast import FastPrepared, FastSearch, _query_arrays
 from inertia.reconstruct._kernels import ThesisKernel
 from inertia.reconstruct._runtime import Reconstructor, _one_blas_thread, interpolate_shapes
 from inertia.reconstruct._search import ExhaustiveSearch, combine, top_k, weights_over_k
+from inertia.reconstruct.database import ShapeDatabase
 from inertia.reconstruct.features import Features, sensor_pairs
 
-__all__ = ["RobustOptions", "RobustReconstruction", "candidate_sets", "predicted_ranges", "reject_ranges",
-           "robust_reconstruct", "run_starts", "select", "shape_angles"]
+__all__ = ["RobustOptions", "RobustReconstruction", "RobustSearch", "candidate_sets", "predicted_ranges",
+           "reject_ranges", "robust_reconstruct", "run_starts", "select", "shape_angles"]
 
 
 @dataclass(frozen=True)
@@ -118,12 +120,11 @@ def shape_angles(candidates: NDArray[np.float64], previous: NDArray[np.float64])
     return (2.0 * np.arccos(np.minimum(dot, 1.0))).mean(axis=1)
 
 
-def _neighbours(recon: Reconstructor, features: Features, k: int, gamma: Mapping[str, float],
+def _neighbours(search: Any, prepared: Any, n_rows: int, features: Features, k: int, gamma: Mapping[str, float],
                 pairs: NDArray[np.bool_] | None = None) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Rows ``(n, k)`` nearest first and their eq.-5.29 distances, with eq. 5.24 over the pairs ``pairs``
-    ``(P,)`` only (None: all)."""
-    search, prepared = recon.search, recon._prepared
-    kk = min(k, recon.database.n_rows)
+    ``(P,)`` only (None: all), by ``search`` (fast or exact) on its ``prepared`` state of ``n_rows`` rows."""
+    kk = min(k, n_rows)
     g = dict(gamma)
     if pairs is not None and not pairs.any():
         g["rr"] = 0.0
@@ -157,6 +158,28 @@ def _neighbours(recon: Reconstructor, features: Features, k: int, gamma: Mapping
     d = combine({f: dist[f] for f in which}, g)
     idx = top_k(d, kk)
     return idx, np.take_along_axis(d, idx, axis=1)
+
+
+def _batch_candidates(search: Any, prepared: Any, n_rows: int, db_rr: NDArray[np.float64] | None, fb: Features,
+                      k: int, kc: int, gamma: Mapping[str, float], threshold: float | None
+                      ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.bool_]]:
+    """One batch of :func:`candidate_sets`: the search, then, with a ``threshold``, the rejection and the search
+    again of the frames with dropped pairs (grouped by which pairs they keep)."""
+    rows, d = _neighbours(search, prepared, n_rows, fb, kc, gamma)
+    rej = np.zeros((fb.n_frames, len(sensor_pairs(fb.sensors))), dtype=bool)
+    if threshold is None or db_rr is None:
+        return rows, d, rej
+    pred = predicted_ranges(db_rr, rows[:, :k], weights_over_k(d[:, :k]))
+    rej = reject_ranges(fb.ranges, pred, threshold)
+    masks, inverse = np.unique(rej, axis=0, return_inverse=True)
+    for m_i, mask in enumerate(masks):
+        if not mask.any():
+            continue
+        sel = np.flatnonzero(inverse.reshape(-1) == m_i)
+        sub = Features(fb.sensors, fb.orientations[sel], fb.ranges[sel],
+                       None if fb.heights is None else fb.heights[sel])
+        rows[sel], d[sel] = _neighbours(search, prepared, n_rows, sub, kc, gamma, ~mask)
+    return rows, d, rej
 
 
 def _rerank(d: NDArray[np.float64], ang: NDArray[np.float64], lam: float, k: int
@@ -206,21 +229,9 @@ def candidate_sets(recon: Reconstructor, features: Features, options: RobustOpti
     with _one_blas_thread():
         for a in range(0, n, recon.batch_size):
             b = min(a + recon.batch_size, n)
-            fb = f.slice(a, b)
-            rows, d = _neighbours(recon, fb, kc, recon.gamma)
-            if reject:
-                pred = predicted_ranges(db_rr, rows[:, :k], weights_over_k(d[:, :k]))
-                rej = reject_ranges(fb.ranges, pred, opt.range_threshold_m)
-                rejected[a:b] = rej
-                masks, inverse = np.unique(rej, axis=0, return_inverse=True)
-                for m_i, mask in enumerate(masks):
-                    if not mask.any():
-                        continue
-                    sel = np.flatnonzero(inverse.reshape(-1) == m_i)
-                    sub = Features(fb.sensors, fb.orientations[sel], fb.ranges[sel],
-                                   None if fb.heights is None else fb.heights[sel])
-                    rows[sel], d[sel] = _neighbours(recon, sub, kc, recon.gamma, ~mask)
-            rows_all[a:b], d_all[a:b] = rows, d
+            rows_all[a:b], d_all[a:b], rejected[a:b] = _batch_candidates(
+                recon.search, recon._prepared, recon.database.n_rows, db_rr, f.slice(a, b), k, kc, recon.gamma,
+                opt.range_threshold_m if reject else None)
             if progress is not None:
                 progress(b, n)
     return rows_all, d_all, rejected
@@ -240,17 +251,18 @@ def select(recon: Reconstructor, rows: NDArray[np.int64], d: NDArray[np.float64]
     starts = np.asarray(starts, dtype=bool)
     if starts.shape != (n,):
         raise ValidationError(f"starts must have shape ({n},), got {starts.shape}")
-    return _temporal(recon, rows, d, starts, float(temporal_weight), k)
+    nb, w, _ = _temporal(recon.database.shapes, rows, d, starts, float(temporal_weight), k)
+    return nb, w
 
 
-def _temporal(recon: Reconstructor, rows: NDArray[np.int64], d: NDArray[np.float64], starts: NDArray[np.bool_],
-              lam: float, k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """The causal re-ranking, frame by frame (module docstring)."""
-    shapes = recon.database.shapes
+def _temporal(shapes: NDArray[np.float64], rows: NDArray[np.int64], d: NDArray[np.float64],
+              starts: NDArray[np.bool_], lam: float, k: int, prev: NDArray[np.float64] | None = None
+              ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64] | None]:
+    """The causal re-ranking, frame by frame (module docstring), from the previous shape ``prev`` (None: none);
+    returns the rows, weights and the last frame's shape."""
     n = rows.shape[0]
     nb = np.empty((n, k), dtype=np.int64)
     w = np.empty((n, k))
-    prev: NDArray[np.float64] | None = None
     for t in range(n):
         cand = shapes[rows[t]]
         if starts[t] or prev is None:
@@ -260,5 +272,53 @@ def _temporal(recon: Reconstructor, rows: NDArray[np.int64], d: NDArray[np.float
         nb[t] = rows[t, pos]
         w[t] = weights_over_k(s[None])[0]
         prev = interpolate_shapes(cand[pos][None], w[t][None])[0]
-    return nb, w
+    return nb, w, prev
 
+
+@dataclass(eq=False)
+class _RobustPrepared:
+    """:class:`RobustSearch`'s state for one database: the base search's, the database ranges and shapes, and the
+    last reconstructed shape (the temporal chain; reset by :meth:`RobustSearch.prepare`)."""
+
+    base: Any
+    n_rows: int
+    ranges: NDArray[np.float64]
+    shapes: NDArray[np.float64]
+    previous: NDArray[np.float64] | None = None
+
+
+class RobustSearch:
+    """The robust steps as a :class:`~inertia.reconstruct._search.NeighbourSearch`, so that
+    ``Reconstructor(db, search=RobustSearch(FastSearch(), options))`` (and ``evaluate_rows``, ``evaluate_motions``,
+    ``reconstruct run``) use them.
+
+    Temporal consistency chains every ``query`` call to the previous one: the frames given to one
+    :class:`Reconstructor` must be one take, in order (each ``prepare``, i.e. each new ``Reconstructor``, starts a
+    new chain). ``search``: the fast (default) or the exact search."""
+
+    def __init__(self, search: Any = None, options: RobustOptions | None = None) -> None:
+        self.search = FastSearch() if search is None else search
+        self.options = RobustOptions() if options is None else options
+        if not isinstance(self.search, FastSearch | ExhaustiveSearch):
+            raise ValidationError(f"robust matching needs the fast or the exact search, not "
+                                  f"{type(self.search).__name__}")
+
+    def prepare(self, db: ShapeDatabase, sensors: Sequence[str]) -> _RobustPrepared:
+        return _RobustPrepared(self.search.prepare(db, sensors), db.n_rows, db.feature_rr(sensors), db.shapes)
+
+    def query(self, prepared: _RobustPrepared, features: Features, k: int,
+              gamma: Mapping[str, float]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        opt = self.options
+        kk = min(k, prepared.n_rows)
+        temporal = opt.temporal_weight > 0.0
+        kc = min(kk * opt.candidates, prepared.n_rows) if temporal else kk
+        reject = opt.range_threshold_m is not None and float(gamma.get("rr", 0.0)) > 0.0
+        rows, d, _ = _batch_candidates(self.search, prepared.base, prepared.n_rows,
+                                       prepared.ranges if reject else None, features, kk, kc, gamma,
+                                       opt.range_threshold_m if reject else None)
+        if not temporal:
+            return rows, weights_over_k(d)
+        starts = np.zeros(features.n_frames, dtype=bool)
+        nb, w, prepared.previous = _temporal(prepared.shapes, rows, d, starts, opt.temporal_weight, kk,
+                                             prepared.previous)
+        return nb, w
