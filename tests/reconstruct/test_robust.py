@@ -277,3 +277,21 @@ def test_cli_run_and_evaluate_robust_options(tmp_path, capsys, motions):
     code, out, err = run_main(capsys, "reconstruct", "run", *common, "--input", kick,
                               "--out", str(tmp_path / "r2.bvh"), "--gamma", "ro=2")
     assert code != 0 and "--gamma" in out + err
+
+
+def test_given_settings_are_only_scored(tmp_path, capsys, family_db):
+    table = family_db.features()
+    res = robust_study(family_db, table, families=["running"], **SMALL)
+    again = robust_study(family_db, table, families=["running"],
+                         chosen={f["family"]: f["chosen"] for f in res["folds"]}, **SMALL)
+    assert again["selection"] == "given"
+    assert again["folds"][0]["scores"] == res["folds"][0]["scores"]
+    with pytest.raises(ValidationError, match="running"):
+        robust_study(family_db, table, families=["running"], chosen={"running": {}}, **SMALL)
+    (tmp_path / "bad.json").write_text("{}")
+    family_db.save(tmp_path / "db.npz")
+    save_table(table, tmp_path / "table.npz")
+    code, out, err = run_main(capsys, "reconstruct", "experiment", "robust", "--db", str(tmp_path / "db.npz"),
+                              "--table", str(tmp_path / "table.npz"), "--json", str(tmp_path / "r.json"),
+                              "--chosen", str(tmp_path / "bad.json"))
+    assert code != 0 and "bad.json" in out + err

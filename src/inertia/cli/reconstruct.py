@@ -405,6 +405,9 @@ def robust_cmd(
     family: Annotated[list[str] | None, typer.Option("--family", help="Only these held-out families "
                                                                       "(repeatable).")] = None,
     search: SearchOpt = "fast",
+    chosen: Annotated[Path | None, typer.Option("--chosen", help="A previous `experiment robust` JSON: reuse its "
+                                                                 "nested-CV settings per held-out family and only "
+                                                                 "score (e.g. with --query-every 1).")] = None,
 ) -> None:
     """Robust matching (issue 21, item 2) against the plain method on the leave-one-task-family-out folds with
     realistic features: per-feature gamma, range rejection (threshold in m) and temporal consistency, each chosen by
@@ -433,10 +436,20 @@ def robust_cmd(
             tab, summary = feature_table(database, motion_loader(database), _model(noise, "9d"), seed,
                                          progress=progress)
         save_table(tab, table, summary)
+    given = None
+    if chosen is not None:
+        import json
+
+        from inertia.core.errors import FileFormatError
+
+        try:
+            given = {f["family"]: f["chosen"] for f in json.loads(chosen.read_text())["folds"]}
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise FileFormatError(chosen, f"not an `experiment robust` result ({e})", field="folds") from None
     with counted("robust matching study") as progress:
         res = robust_study(database, tab, k=k, query_every=query_every, inner_recordings=inner_recordings,
                            search_of=lambda: search_named(search), variants=variants, families=family,
-                           progress=lambda _f, d, n: progress(d, n))
+                           chosen=given, progress=lambda _f, d, n: progress(d, n))
     res["table"] = {"path": str(table), "seed": summary.get("seed"), "model": summary.get("model")}
     _write_json(json_out, res)
     for f in res["folds"]:

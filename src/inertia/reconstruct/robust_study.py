@@ -28,7 +28,7 @@ import copy
 import itertools
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -208,9 +208,13 @@ def robust_study(db: ShapeDatabase, table: Features, *, k: int = 33, query_every
                  inner_recordings: int = 8, search_of: Callable[[], NeighbourSearch | None] = lambda: None,
                  gammas: Sequence[Gamma] | None = None, thresholds: Sequence[float | None] = THRESHOLDS_M,
                  weights: Sequence[float] = TEMPORAL_WEIGHTS, variants: Sequence[str] = VARIANTS,
-                 families: Sequence[str] | None = None,
+                 families: Sequence[str] | None = None, chosen: Mapping[str, Mapping[str, Any]] | None = None,
                  progress: Callable[[str, int, int], None] | None = None) -> dict[str, Any]:
     """Run the study (module docstring) on the realistic ``table`` (every database row, five sensors).
+
+    ``chosen``: ``{family: {variant: settings}}`` from an earlier run's folds (its nested selection, e.g. on every
+    6th frame): no selection is run, the held-out families are only scored with those settings (e.g. on every
+    frame, ``query_every=1``).
 
     Returns ``{"folds": [{"family", "frames", "chosen": {variant: settings}, "scores": {variant: metrics}}],
     "mean": {variant: metrics averaged over families}, ...}``; metrics are e^P (cm), e^O (deg, all body
@@ -232,17 +236,23 @@ def robust_study(db: ShapeDatabase, table: Features, *, k: int = 33, query_every
         if progress is not None:
             progress(fam, i, len(folds))
         training = [(f2, r2) for f2, r2 in all_folds if f2 != fam]
-        chosen = choose(db, training, source, k=k, search_of=search_of, query_every=query_every,
-                        inner_recordings=inner_recordings, gammas=grid, thresholds=thresholds, weights=weights,
-                        variants=[v for v in variants if v != "plain"])
-        chosen["plain"] = {"gamma": {"ro": 1.0, "rr": 1.0, "rh": 1.0}, "threshold_m": None, "temporal_weight": 0.0}
+        if chosen is not None:
+            missing = [v for v in variants if v != "plain" and v not in chosen.get(fam, {})]
+            if missing:
+                raise ValidationError(f"the given settings have no {missing} for the held-out family {fam!r}")
+            picked = {v: dict(chosen[fam][v]) for v in variants if v != "plain"}
+        else:
+            picked = choose(db, training, source, k=k, search_of=search_of, query_every=query_every,
+                            inner_recordings=inner_recordings, gammas=grid, thresholds=thresholds,
+                            weights=weights, variants=[v for v in variants if v != "plain"])
+        picked["plain"] = {"gamma": {"ro": 1.0, "rr": 1.0, "rh": 1.0}, "threshold_m": None, "temporal_weight": 0.0}
         outer = _Fold(db, db.without(recs), db.rows_of(recs), source, k, search_of, query_every)
         scores = {}
         for v in variants:
-            c = chosen[v]
+            c = picked[v]
             scores[v] = outer.evaluate(c["gamma"], c["threshold_m"], [c["temporal_weight"]])[0]
         out_folds.append({"family": fam, "frames": len(outer.scored), "train_rows": outer.train.n_rows,
-                          "chosen": {v: chosen[v] for v in variants}, "scores": scores})
+                          "chosen": {v: picked[v] for v in variants}, "scores": scores})
     mean = {v: {key: float(np.mean([f["scores"][v][key] for f in out_folds]))
                 for key in ("position_error_cm", "orientation_error_deg", "orientation_error_nonsensor_deg")}
             for v in variants}
@@ -250,4 +260,5 @@ def robust_study(db: ShapeDatabase, table: Features, *, k: int = 33, query_every
             "inner_recordings": inner_recordings, "gammas": grid, "thresholds_m": list(thresholds),
             "temporal_weights": list(weights), "variants": list(variants), "rows": db.n_rows,
             "pairs": [f"{a}-{b}" for a, b in itertools.combinations(SENSORS, 2)],
+            "selection": "given" if chosen is not None else "nested leave-one-family-out",
             "elapsed_s": time.perf_counter() - t0}
