@@ -40,6 +40,17 @@ OrientOpt = Annotated[str, typer.Option("--orientation", help="Virtual orientati
 QueryEveryOpt = Annotated[int, typer.Option("--query-every", min=1, help="Every n-th frame of a held-out family is a "
                                                                          "query (1: all).")]
 StudyJsonOpt = Annotated[Path, typer.Option("--json", help="Write the study here (JSON).")]
+GammaOpt = Annotated[str | None, typer.Option("--gamma", help="Per-feature gamma of eq. 5.29, e.g. "
+                                                              "ro=1,rr=0.5,rh=0.25 (each in [0, 1]; overrides "
+                                                              "--features).")]
+RejectOpt = Annotated[float | None, typer.Option("--range-threshold", min=0.0, help="Drop a range longer than its "
+                                                                                   "neighbours' prediction by more "
+                                                                                   "than this, in m, and search "
+                                                                                   "again (issue 21).")]
+TemporalOpt = Annotated[float, typer.Option("--temporal-weight", min=0.0, help="Causal temporal consistency: "
+                                                                               "weight per rad of mean segment "
+                                                                               "angle to the previous frame's "
+                                                                               "pose (0: off; issue 21).")]
 
 
 def _model(noise: str, orientation: str):
@@ -75,6 +86,39 @@ def _search(make, name: str):
 
     try:
         return make(name)
+    except ValidationError as e:
+        raise typer.BadParameter(str(e), param_hint="--search") from None
+
+
+def _gamma(features: str, gamma: str | None):
+    """``--gamma ro=1,rr=0.5`` as a dict (features not named get 0), else the ``--features`` list."""
+    if gamma is None:
+        return features
+    out = {"ro": 0.0, "rr": 0.0, "rh": 0.0}
+    for part in gamma.split(","):
+        name, _, value = part.partition("=")
+        name = name.strip().lower()
+        try:
+            v = float(value)
+        except ValueError:
+            v = float("nan")
+        if name not in out or not 0.0 <= v <= 1.0:
+            raise typer.BadParameter(f"expected feature=value pairs (ro, rr, rh; values in [0, 1]), got {part!r}",
+                                     param_hint="--gamma")
+        out[name] = v
+    return out
+
+
+def _robust(finder, range_threshold: float | None, temporal_weight: float):
+    """``finder`` wrapped in a :class:`~inertia.reconstruct.robust.RobustSearch` when a robust step is on."""
+    if range_threshold is None and temporal_weight == 0.0:
+        return finder
+    from inertia.core.errors import ValidationError
+    from inertia.reconstruct.robust import RobustOptions, RobustSearch
+
+    try:
+        return RobustSearch(finder, RobustOptions(range_threshold_m=range_threshold,
+                                                  temporal_weight=temporal_weight))
     except ValidationError as e:
         raise typer.BadParameter(str(e), param_hint="--search") from None
 
@@ -142,6 +186,9 @@ def evaluate(
     noise: NoiseOpt = "bmi160",
     seed: SeedOpt = 0,
     orientation: OrientOpt = "9d",
+    gamma: GammaOpt = None,
+    range_threshold: RejectOpt = None,
+    temporal_weight: TemporalOpt = 0.0,
 ) -> None:
     """Reconstruct every test motion against the database and score it; a test motion that is also in the
     database is left out of it for its own queries (the output lists these). --inputs virtual simulates the five
@@ -156,7 +203,8 @@ def evaluate(
     from inertia.reconstruct.searches import search_named
 
     check_output(json_out, "--json")
-    finder = _search(search_named, search)
+    finder = _robust(_search(search_named, search), range_threshold, temporal_weight)
+    weights = _gamma(features, gamma)
     database = ShapeDatabase.load(db)
     files = find_motion_files(test_dir)
     if not files:
@@ -164,12 +212,13 @@ def evaluate(
     motions = list(read_motions(files))
     features_of = _virtual(inputs, noise, seed, orientation)
     with counted("reconstructing") as progress:
-        res, _ = evaluate_motions(database, motions, k=k, gamma=features, sensors=sensors,
+        res, _ = evaluate_motions(database, motions, k=k, gamma=weights, sensors=sensors,
                                   bounds_every=bounds_every, progress=progress, search=finder, batch_size=256,
                                   features_of=features_of)
     out = res.flat()
     out["inputs"] = {"inputs": inputs, **({"noise": noise, "seed": seed, "orientation": orientation}
                                           if features_of else {})}
+    out["robust"] = {"range_threshold_m": range_threshold, "temporal_weight": temporal_weight}
     _write_json(json_out, out)
     m = res.metrics
     say(f"{res.frames} frames, {res.frames_per_s:.1f} frames/s ({search} search, batches of 256): "
@@ -190,6 +239,9 @@ def run(
     features: FeatOpt = "ro,rr,rh",
     sensors: SensOpt = ALL_SENSORS,
     search: SearchOpt = "fast",
+    gamma: GammaOpt = None,
+    range_threshold: RejectOpt = None,
+    temporal_weight: TemporalOpt = 0.0,
 ) -> None:
     """Reconstruct a full-body motion from a recording and write it as BVH (pelvis at the origin, or on the
     input's pelvis trajectory for a BVH input).
@@ -215,7 +267,8 @@ def run(
         rate = stream.rate or 30.0
     from inertia.reconstruct.searches import search_named
 
-    recon = Reconstructor(database, sensors=sensors, k=k, gamma=features, search=_search(search_named, search),
+    finder = _robust(_search(search_named, search), range_threshold, temporal_weight)
+    recon = Reconstructor(database, sensors=sensors, k=k, gamma=_gamma(features, gamma), search=finder,
                           batch_size=256)
     with counted("reconstructing") as progress:
         rec = recon.reconstruct(feats, progress=progress)
@@ -331,6 +384,80 @@ def realistic_cmd(
         say(f"{p['inputs']:7s} {p['orientation']:2s} {'+'.join(p['features']):9s} realistic "
             f"{'+'.join(p['realistic']) or '-':9s}: e^P {a['position_error_cm']:.2f} cm, e^O "
             f"{a['orientation_error_deg']:.2f} deg (mean over families)")
+
+
+@experiment.command("robust")
+def robust_cmd(
+    db: DbOpt,
+    json_out: StudyJsonOpt,
+    table: Annotated[Path, typer.Option("--table", help="Realistic feature table (.npz) of every database row: read "
+                                                        "when it exists, else synthesised (about 2 minutes on "
+                                                        "Bandai) and written there.")],
+    k: KOpt = 33,
+    noise: NoiseOpt = "bmi160",
+    seed: SeedOpt = 0,
+    query_every: QueryEveryOpt = 6,
+    inner_recordings: Annotated[int, typer.Option("--inner-recordings", min=1, help="Inner folds use every n-th "
+                                                                                    "recording (whole takes) of "
+                                                                                    "each training family.")] = 8,
+    variant: Annotated[list[str] | None, typer.Option("--variant", help="plain, gamma, reject, temporal, combined "
+                                                                        "(repeatable; default all).")] = None,
+    family: Annotated[list[str] | None, typer.Option("--family", help="Only these held-out families "
+                                                                      "(repeatable).")] = None,
+    search: SearchOpt = "fast",
+    chosen: Annotated[Path | None, typer.Option("--chosen", help="A previous `experiment robust` JSON: reuse its "
+                                                                 "nested-CV settings per held-out family and only "
+                                                                 "score (e.g. with --query-every 1).")] = None,
+) -> None:
+    """Robust matching (issue 21, item 2) against the plain method on the leave-one-task-family-out folds with
+    realistic features: per-feature gamma, range rejection (threshold in m) and temporal consistency, each chosen by
+    nested cross-validation on the training families only. Errors in cm and degrees."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.robust_study import VARIANTS, load_table, robust_study, save_table
+    from inertia.reconstruct.searches import search_named
+
+    check_output(json_out, "--json")
+    _search(search_named, search)
+    variants = list(variant) if variant else list(VARIANTS)
+    bad = [v for v in variants if v not in VARIANTS]
+    if bad:
+        raise typer.BadParameter(f"unknown variant(s) {bad}: choose from {', '.join(VARIANTS)}",
+                                 param_hint="--variant")
+    database = ShapeDatabase.load(db)
+    if table.exists():
+        tab, summary = load_table(table, database.n_rows)
+        say(f"{table}: realistic features of {tab.n_frames} rows (seed {summary.get('seed')})")
+    else:
+        from inertia.reconstruct.protocols import motion_loader
+        from inertia.reconstruct.realistic import feature_table
+
+        check_output(table, "--table", suffixes=(".npz",))
+        with counted("synthesising the realistic features") as progress:
+            tab, summary = feature_table(database, motion_loader(database), _model(noise, "9d"), seed,
+                                         progress=progress)
+        save_table(tab, table, summary)
+    given = None
+    if chosen is not None:
+        import json
+
+        from inertia.core.errors import FileFormatError
+
+        try:
+            given = {f["family"]: f["chosen"] for f in json.loads(chosen.read_text())["folds"]}
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise FileFormatError(chosen, f"not an `experiment robust` result ({e})", field="folds") from None
+    with counted("robust matching study") as progress:
+        res = robust_study(database, tab, k=k, query_every=query_every, inner_recordings=inner_recordings,
+                           search_of=lambda: search_named(search), variants=variants, families=family,
+                           chosen=given, progress=lambda _f, d, n: progress(d, n))
+    res["table"] = {"path": str(table), "seed": summary.get("seed"), "model": summary.get("model")}
+    _write_json(json_out, res)
+    for f in res["folds"]:
+        say(f"{f['family']:10s} " + ", ".join(f"{v} {s['position_error_cm']:.2f}" for v, s in f["scores"].items())
+            + " cm")
+    say("mean over families: " + ", ".join(f"{v} e^P {m['position_error_cm']:.2f} cm e^O "
+                                           f"{m['orientation_error_deg']:.2f} deg" for v, m in res["mean"].items())
+        + f"; {res['elapsed_s']:.0f} s")
 
 
 @experiment.command("sweep")
