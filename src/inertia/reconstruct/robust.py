@@ -35,7 +35,8 @@ from numpy.typing import NDArray
 
 from inertia.core.errors import ValidationError
 from inertia.core.results import ResultMixin
-from inertia.reconstruct._fast import FastPrepared, FastSearch, _query_arrays
+from inertia.reconstruct import _fast
+from inertia.reconstruct._fast import FastSearch, _query_arrays
 from inertia.reconstruct._kernels import ThesisKernel
 from inertia.reconstruct._runtime import Reconstructor, _one_blas_thread, interpolate_shapes
 from inertia.reconstruct._search import ExhaustiveSearch, combine, top_k, weights_over_k
@@ -128,19 +129,19 @@ def _neighbours(search: Any, prepared: Any, n_rows: int, features: Features, k: 
     g = dict(gamma)
     if pairs is not None and not pairs.any():
         g["rr"] = 0.0
-    if isinstance(search, FastSearch) and isinstance(prepared, FastPrepared) and prepared.exact is None:
+    if isinstance(search, FastSearch) and isinstance(prepared, _fast.FastPrepared) and prepared.exact is None:
         if pairs is None or not pairs.any():
             return search.neighbours(prepared, features, kk, g)
         which = [f for f in ("ro", "rr", "rh") if g.get(f, 0.0) > 0.0]
         qs = list(_query_arrays(features, which, len(prepared.sensors), prepared.rr.shape[0]))
         qs[1] = np.ascontiguousarray(qs[1][:, pairs])
-        sub = FastPrepared(prepared.sensors, prepared.ro, np.ascontiguousarray(prepared.rr[pairs]), prepared.c,
+        sub = _fast.FastPrepared(prepared.sensors, prepared.ro, np.ascontiguousarray(prepared.rr[pairs]), prepared.c,
                            None)
         gv = np.array([float(g.get(f, 0.0)) for f in ("ro", "rr", "rh")])
         use = gv > 0.0
         equal = bool(len(set(gv[use].tolist())) == 1)
         return search._batch(sub, tuple(qs), use, gv, equal, kk)
-    if isinstance(search, FastSearch) and isinstance(prepared, FastPrepared):
+    if isinstance(search, FastSearch) and isinstance(prepared, _fast.FastPrepared):
         kernel, state = search._exact.kernel, prepared.exact.kernel_state
     elif isinstance(search, ExhaustiveSearch):
         kernel, state = search.kernel, prepared.kernel_state
