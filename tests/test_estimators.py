@@ -19,6 +19,8 @@ from inertia.orientation.calibration import SensorToSegment
 NOT_ROW_LEARNERS = {
     "inertia.orientation.calibration.SensorToSegment": "fit takes a static pose and a functional movement of "
     "different lengths, and apply() maps orientations: no X rows to predict or transform",
+    "inertia.reconstruct.learned.PeerNetwork": "its targets are (n, J, 4) quaternion arrays (segment orientations), "
+    "not a 1D/2D y, and fitting needs PyTorch (the 'learned' extra)",
 }
 # learners whose rows are a time series declare the checks they cannot pass through expected_failed_checks
 _NULL = ("predict labels a sample where no activity is detected with null_label (None by default): the output mixes "

@@ -40,6 +40,7 @@ HELP_WORDS: dict[str, list[str]] = {
     "reconstruct experiment": ["cm", "degrees", "%"],
     "reconstruct figures": ["metres", "Z up", "cm", "degrees"],
     "reconstruct synth-inputs": [QUAT, "segment-to-world", "Z up", "in m", "in Pa"],
+    "reconstruct train-peer": ["in m", "in s", "6D"],
     "body synth": ["m/s^2", "rad/s", "uT", "Pa", QUAT, "sensor-to-world", "sensor frame", "Z up", "Hz", "m, world"],
 }
 # its help belongs to the batch slice (issue 14 item 2), which rewrites the command

@@ -416,3 +416,102 @@ def figures(
         fig = plot_sweep(pts, xlabel={"k": "k", "features": "features", "sensors": "sensor set"}[data["over"]],
                          horizontal=horizontal)
         say(str(save_figure(fig, out / f"reconstruct_sweep_{data['over']}.png", dpi=70)))
+
+
+PeerInputsOpt = Annotated[str, typer.Option("--inputs", help="Peer inputs: ideal (from the mocap) or virtual "
+                                                             "(simulated sensors, bmi160 calibrated, VQF 9D; the "
+                                                             "network is trained on them too).")]
+
+
+def _peer_tables(database, inputs: str, seed: int):
+    """``{kind: None (ideal) or the realistic feature table}`` for a comma-separated ``--inputs``."""
+    kinds = [s.strip() for s in inputs.split(",") if s.strip()]
+    bad = [s for s in kinds if s not in ("ideal", "virtual")]
+    if bad or not kinds:
+        raise typer.BadParameter(f"choose ideal and/or virtual, not {inputs!r}", param_hint="--inputs")
+    tables = {}
+    for kind in kinds:
+        if kind == "ideal":
+            tables[kind] = None
+            continue
+        from inertia.reconstruct.protocols import motion_loader
+        from inertia.reconstruct.realistic import RealisticModel, feature_table
+
+        with counted("synthesising the sensors") as progress:
+            tables[kind] = feature_table(database, motion_loader(database), RealisticModel(), seed,
+                                         progress=progress)[0]
+    return tables
+
+
+@app.command("train-peer")
+def train_peer_cmd(
+    db: DbOpt,
+    out: Annotated[Path, typer.Option("--out", help="The model file to write (.pt: weights, hyperparameters and "
+                                                    "input normalisation).")],
+    inputs: PeerInputsOpt = "ideal",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the weights, the validation split and the virtual "
+                                                     "sensors.")] = 0,
+    epochs: Annotated[int, typer.Option("--epochs", min=1, help="Upper bound on training epochs (early stopping "
+                                                                "on 10 % of the recordings).")] = 20,
+    width: Annotated[int, typer.Option("--width", min=1, help="Hidden units per layer.")] = 256,
+    depth: Annotated[int, typer.Option("--depth", min=1, help="Hidden layers.")] = 3,
+) -> None:
+    """Train the learned peer (issue 21): an MLP from the 5 sensors' RO (6D, relative to the pelvis), pelvis tilt,
+    RR ranges in m and RH heights in m to every body segment's orientation (6D, loss on rotation matrices), on
+    every row of the database. Needs the 'learned' extra (PyTorch CPU, Python 3.11); training time in s printed."""
+    from inertia.core.errors import ValidationError
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.learned import PeerNetwork, train_peer
+
+    check_output(out, suffixes=(".pt",))
+    if inputs not in ("ideal", "virtual"):
+        raise typer.BadParameter(f"choose ideal or virtual, not {inputs!r}", param_hint="--inputs")
+    database = ShapeDatabase.load(db)
+    table = _peer_tables(database, inputs, seed)[inputs]
+    try:
+        peer = train_peer(database, features=table, network=PeerNetwork(max_epochs=epochs, seed=seed, width=width,
+                                                                         depth=depth))
+    except ValidationError as e:
+        raise typer.BadParameter(str(e), param_hint="--db") from None
+    peer.info["inputs"] = inputs
+    peer.save(out)
+    n = peer.network
+    say(f"{out}: {n.n_train_} training rows, {n.n_val_} validation rows; {n.n_epochs_} epochs (best {n.best_epoch_}, "
+        f"validation angle {n.history_[n.best_epoch_ - 1]['val_angle_deg']:.2f} deg) in {n.train_s_:.1f} s")
+
+
+@experiment.command("peer")
+def peer_cmd(
+    db: DbOpt,
+    json_out: StudyJsonOpt,
+    inputs: Annotated[str, typer.Option("--inputs", help="ideal, virtual or ideal,virtual (the peer is trained on "
+                                                         "the same kind of features it is tested on).")] = "ideal",
+    query_every: QueryEveryOpt = 1,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the networks and the virtual sensors.")] = 0,
+    k: KOpt = 33,
+    epochs: Annotated[int, typer.Option("--epochs", min=1, help="Upper bound on training epochs per fold.")] = 20,
+    select: Annotated[bool, typer.Option("--select/--no-select", help="Choose width and depth per fold on an inner "
+                                                                      "split of its training families.")] = True,
+    family: Annotated[list[str] | None, typer.Option("--family", help="Only these families (repeatable).")] = None,
+) -> None:
+    """The learned peer and the nearest-neighbour method on the same leave-one-task-family-out folds, query
+    frames and features (issue 21): e^P in cm, e^O in degrees, joint position error, jitter, training time in s,
+    frames/s in batch and one frame at a time, per family and mean over families, in one JSON."""
+    from inertia.reconstruct.database import ShapeDatabase
+    from inertia.reconstruct.learned import PeerNetwork
+    from inertia.reconstruct.learned_study import peer_study
+    from inertia.reconstruct.searches import search_named
+
+    check_output(json_out, "--json")
+    database = ShapeDatabase.load(db)
+    tables = _peer_tables(database, inputs, seed)
+    with counted("peer study") as progress:
+        res = peer_study(database, tables, query_every=query_every, seed=seed, k=k, search=search_named("fast"),
+                         network=PeerNetwork(max_epochs=epochs), select=select, families=family,
+                         progress=lambda _w, d, t: progress(d, t))
+    _write_json(json_out, res)
+    for kind, r in res["inputs"].items():
+        for method in ("peer", "nearest_neighbour"):
+            a = r[method]["average"]
+            say(f"{kind:7s} {method:17s}: e^P {a['position_error_cm']:.2f} cm, e^O {a['orientation_error_deg']:.2f} "
+                f"deg (mean over families), {a['frames_per_s']:.0f} frames/s")
