@@ -26,6 +26,11 @@ candidates re-ranked with the stated bound) with the exact one on the leave-one-
 database, on every ``Q``-th frame of each held-out family: recall of the exact 33 neighbours, e^P and e^O of both,
 throughput of both (``--approx-only`` skips the sizes).
 
+``--peer`` times the learned peer (:mod:`inertia.reconstruct.learned`, issue 21 item 3; needs PyTorch) on the same
+queries beside the compiled nearest-neighbour search at the base size, in the same run: training on the base rows
+(``--peer-epochs``, s), batch frames/s, one-frame latency, e^P/e^O of both on the queries (``--peer-only`` skips
+the sizes).
+
 ``--part1-ref-frames`` also times the one-row-at-a-time reference of the tests (``tests/reconstruct/reference.py``)
 at the base size (minutes per frame). The load average is printed before and after: the machine is shared.
 """
@@ -176,6 +181,38 @@ def approx_folds(db, every: int, n_candidates: int) -> dict:
     return out
 
 
+def run_peer(train, db, rows, feats, a) -> dict:
+    """The learned peer against the compiled exact search on the same queries (the peer is trained on ``train``)."""
+    from inertia.reconstruct.evaluate import score_frames
+    from inertia.reconstruct.learned import PeerNetwork, train_peer
+
+    peer = train_peer(train, network=PeerNetwork(max_epochs=a.peer_epochs, seed=0))
+    nn = Reconstructor(train, k=33, search=FastSearch(), batch_size=256)
+    out: dict = {"train_s": peer.network.train_s_, "epochs": peer.network.n_epochs_, "rows": train.n_rows,
+                 "width": peer.network.width, "depth": peer.network.depth}
+    for name, fn in (("peer", peer.reconstruct), ("nearest_neighbour", lambda f: nn.reconstruct(f).orientations)):
+        fn(feats.slice(0, 16))
+        n_b = min(a.frames, feats.n_frames)
+        times = []
+        for _ in range(a.repeat):
+            t = time.perf_counter()
+            q = fn(feats.slice(0, n_b))
+            times.append(time.perf_counter() - t)
+        lat = []
+        for i in range(min(a.online, feats.n_frames)):
+            f1 = feats.slice(i, i + 1)
+            t = time.perf_counter()
+            fn(f1)
+            lat.append(1e3 * (time.perf_counter() - t))
+        sc = score_frames(db, rows[:n_b], q, [train.sensor_segment(s) for s in feats.sensors])
+        out[name] = {"batch": {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times},
+                     "online": {"frames": len(lat), "median_ms": float(np.median(lat)),
+                                "p99_ms": float(np.percentile(lat, 99))},
+                     "position_error_cm": 100 * float(sc["position_error"].mean()),
+                     "orientation_error_deg": float(np.degrees(sc["orientation_error"].mean()))}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--db", type=Path, default=None)
@@ -189,6 +226,9 @@ def main() -> None:
     ap.add_argument("--approx-candidates", type=int, default=1024)
     ap.add_argument("--approx-only", action="store_true")
     ap.add_argument("--approx-sizes", action="store_true", help="also time the approximate search at each size")
+    ap.add_argument("--peer", action="store_true", help="also time the learned peer beside the fast search")
+    ap.add_argument("--peer-epochs", type=int, default=5)
+    ap.add_argument("--peer-only", action="store_true")
     a = ap.parse_args()
     out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()
@@ -207,8 +247,10 @@ def main() -> None:
     out["queries"] = {"held_out_family": "running", "available": len(rows)}
     if a.approx_every:
         out["approx_vs_exact"] = approx_folds(db, a.approx_every, a.approx_candidates)
+    if a.peer:
+        out["peer_vs_nearest_neighbour"] = run_peer(base, db, rows, feats, a)
     sizes = {}
-    for s in ([] if a.approx_only else a.sizes.split(",")):
+    for s in ([] if a.approx_only or a.peer_only else a.sizes.split(",")):
         if s == "base":
             train = base
         else:
