@@ -492,6 +492,8 @@ def peer_cmd(
     epochs: Annotated[int, typer.Option("--epochs", min=1, help="Upper bound on training epochs per fold.")] = 20,
     select: Annotated[bool, typer.Option("--select/--no-select", help="Choose width and depth per fold on an inner "
                                                                       "split of its training families.")] = True,
+    select_epochs: Annotated[int, typer.Option("--select-epochs", min=1, help="Epochs per grid point on the inner "
+                                                                              "split.")] = 3,
     family: Annotated[list[str] | None, typer.Option("--family", help="Only these families (repeatable).")] = None,
 ) -> None:
     """The learned peer and the nearest-neighbour method on the same leave-one-task-family-out folds, query
@@ -508,6 +510,7 @@ def peer_cmd(
     with counted("peer study") as progress:
         res = peer_study(database, tables, query_every=query_every, seed=seed, k=k, search=search_named("fast"),
                          network=PeerNetwork(max_epochs=epochs), select=select, families=family,
+                         select_epochs=select_epochs,
                          progress=lambda _w, d, t: progress(d, t))
     _write_json(json_out, res)
     for kind, r in res["inputs"].items():

@@ -32,8 +32,8 @@ from inertia.reconstruct.results import FoldResult, StudyResult
 
 __all__ = ["GRID", "peer_study", "select_network"]
 
-GRID: tuple[dict[str, Any], ...] = ({"width": 128, "depth": 2}, {"width": 256, "depth": 3},
-                                    {"width": 512, "depth": 3})
+GRID: tuple[dict[str, Any], ...] = ({"width": 128, "depth": 2}, {"width": 256, "depth": 2},
+                                    {"width": 256, "depth": 3})
 """The networks compared on the inner split (learning rate 1e-3, batches of 512, Adam)."""
 
 Progress = Callable[[str, int, int], None]
@@ -45,7 +45,7 @@ def _families(db: ShapeDatabase, rows: np.ndarray) -> np.ndarray:
 
 
 def select_network(db: ShapeDatabase, train_rows: np.ndarray, source: FeatureSource, base: PeerNetwork,
-                   grid: Sequence[Mapping[str, Any]] = GRID, select_epochs: int = 6
+                   grid: Sequence[Mapping[str, Any]] = GRID, select_epochs: int = 3
                    ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The grid point with the lowest e^O (deg) on the largest family of ``train_rows``, each trained on the
     other families of ``train_rows`` for at most ``select_epochs`` epochs. Returns it and every point's score."""
@@ -92,7 +92,7 @@ def _study(name: str, folds: list[FoldResult], settings: dict[str, Any], elapsed
 
 def peer_study(db: ShapeDatabase, tables: Mapping[str, Features | None], *, query_every: int = 1, seed: int = 0,
                k: int = 33, search: NeighbourSearch | None = None, network: PeerNetwork | None = None,
-               select: bool = True, grid: Sequence[Mapping[str, Any]] = GRID, select_epochs: int = 6,
+               select: bool = True, grid: Sequence[Mapping[str, Any]] = GRID, select_epochs: int = 3,
                latency_frames: int = 20, families: Sequence[str] | None = None,
                progress: Progress | None = None) -> dict[str, Any]:
     """Peer and nearest-neighbour method on the same folds, query frames and features.
