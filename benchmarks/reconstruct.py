@@ -37,6 +37,11 @@ memory per part and the peak RSS.
 ``--augment N`` only builds ``augmented_database`` of N rows: build time, bytes, distinct rows, the mirror's
 reflections and the skeletons' left/right asymmetry.
 
+``--peer`` times the learned peer (:mod:`inertia.reconstruct.learned`, issue 21 item 3; needs PyTorch) on the same
+queries beside the compiled nearest-neighbour search at the base size, in the same run: training on the base rows
+(``--peer-epochs``, s), batch frames/s, one-frame latency, e^P/e^O of both on the queries (``--peer-only`` skips
+the sizes).
+
 ``--part1-ref-frames`` also times the one-row-at-a-time reference of the tests (``tests/reconstruct/reference.py``)
 at the base size (minutes per frame). The load average is printed before and after: the machine is shared.
 """
@@ -303,6 +308,38 @@ def approx_folds(db, every: int, n_candidates: int) -> dict:
     return out
 
 
+def run_peer(train, db, rows, feats, a) -> dict:
+    """The learned peer against the compiled exact search on the same queries (the peer is trained on ``train``)."""
+    from inertia.reconstruct.evaluate import score_frames
+    from inertia.reconstruct.learned import PeerNetwork, train_peer
+
+    peer = train_peer(train, network=PeerNetwork(max_epochs=a.peer_epochs, seed=0))
+    nn = Reconstructor(train, k=33, search=FastSearch(), batch_size=256)
+    out: dict = {"train_s": peer.network.train_s_, "epochs": peer.network.n_epochs_, "rows": train.n_rows,
+                 "width": peer.network.width, "depth": peer.network.depth}
+    for name, fn in (("peer", peer.reconstruct), ("nearest_neighbour", lambda f: nn.reconstruct(f).orientations)):
+        fn(feats.slice(0, 16))
+        n_b = min(a.frames, feats.n_frames)
+        times = []
+        for _ in range(a.repeat):
+            t = time.perf_counter()
+            q = fn(feats.slice(0, n_b))
+            times.append(time.perf_counter() - t)
+        lat = []
+        for i in range(min(a.online, feats.n_frames)):
+            f1 = feats.slice(i, i + 1)
+            t = time.perf_counter()
+            fn(f1)
+            lat.append(1e3 * (time.perf_counter() - t))
+        sc = score_frames(db, rows[:n_b], q, [train.sensor_segment(s) for s in feats.sensors])
+        out[name] = {"batch": {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times},
+                     "online": {"frames": len(lat), "median_ms": float(np.median(lat)),
+                                "p99_ms": float(np.percentile(lat, 99))},
+                     "position_error_cm": 100 * float(sc["position_error"].mean()),
+                     "orientation_error_deg": float(np.degrees(sc["orientation_error"].mean()))}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--db", type=Path, default=None)
@@ -321,6 +358,9 @@ def main() -> None:
     ap.add_argument("--scale-dir", type=Path, default=Path(".out/scale"))
     ap.add_argument("--scale-exact", type=int, default=32, help="fixed queries of the exact search at --scale")
     ap.add_argument("--scale-nlist", type=int, default=4096)
+    ap.add_argument("--peer", action="store_true", help="also time the learned peer beside the fast search")
+    ap.add_argument("--peer-epochs", type=int, default=5)
+    ap.add_argument("--peer-only", action="store_true")
     a = ap.parse_args()
     out: dict = {"load_average_before": os.getloadavg(), "numba": HAVE_NUMBA}
     t0 = time.perf_counter()
@@ -343,8 +383,10 @@ def main() -> None:
         out["augment"] = run_augment(base, a.augment)
     if a.scale:
         out["scale"] = run_scale(db, base, np.flatnonzero(fam == "running")[::10], feats, a)
+    if a.peer:
+        out["peer_vs_nearest_neighbour"] = run_peer(base, db, rows, feats, a)
     sizes = {}
-    for s in ([] if a.approx_only or a.scale or a.augment else a.sizes.split(",")):
+    for s in ([] if a.approx_only or a.scale or a.augment or a.peer_only else a.sizes.split(",")):
         if s == "base":
             train = base
         else:
