@@ -38,6 +38,7 @@ from inertia.core.atomic import atomic_write, check_writable
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.core.npzsafe import open_npz
 from inertia.core.results import dumps
+from inertia.reconstruct._files import check_header
 from inertia.reconstruct.families import task_family
 from inertia.reconstruct.features import SENSORS, Features, check_sensors, features_from_positions, sensor_pairs
 from inertia.sensors import Placement, sensor_pose, thesis_sites
@@ -298,11 +299,7 @@ class ShapeDatabase:
             if "header" not in z:
                 raise FileFormatError(p, "not a shape database: no 'header' member", field="header")
             head = z.read_json("header")
-            if not isinstance(head, dict) or head.get("format") != DB_FORMAT:
-                raise FileFormatError(p, f"not a shape database (format {DB_FORMAT!r} expected)", field="format")
-            if head.get("version") != DB_VERSION:
-                raise FileFormatError(p, f"database version {head.get('version')!r} is not supported "
-                                         f"(this inertia reads version {DB_VERSION})", field="version")
+            check_header(p, head, DB_FORMAT, DB_VERSION, "shape database")
             try:
                 skel = Skeleton.from_dict(head["skeleton"])
                 skels = tuple(Skeleton.from_dict(d) for d in head["skeletons"])

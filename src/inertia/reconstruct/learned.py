@@ -46,6 +46,7 @@ from inertia.core import rotations as rot
 from inertia.core.atomic import atomic_write, check_writable
 from inertia.core.errors import FileFormatError, ValidationError
 from inertia.reconstruct import metrics as mt
+from inertia.reconstruct._files import check_header
 from inertia.reconstruct.database import ShapeDatabase
 from inertia.reconstruct.features import Features, check_features, check_sensors
 
@@ -434,11 +435,7 @@ class PeerReconstructor:
         except Exception as exc:  # torch raises pickle, zip and runtime errors alike
             raise FileFormatError(p, f"not a torch file readable with weights_only=True ({type(exc).__name__})",
                                   field="file") from None
-        if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT:
-            raise FileFormatError(p, f"not a peer model (format {MODEL_FORMAT!r} expected)", field="format")
-        if blob.get("version") != MODEL_VERSION:
-            raise FileFormatError(p, f"peer model version {blob.get('version')!r} is not supported (this inertia "
-                                     f"reads version {MODEL_VERSION})", field="version")
+        check_header(p, blob, MODEL_FORMAT, MODEL_VERSION, "peer model")
         try:
             head = json.loads(blob["header"])
             lay = head["layout"]
