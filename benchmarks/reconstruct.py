@@ -70,6 +70,26 @@ from inertia.reconstruct.database import ShapeDatabase
 GAMMA = {"ro": 1.0, "rr": 1.0, "rh": 1.0}
 
 
+def _best_of(fn, arg, repeat: int):
+    """``(times_s, last_result)`` of ``repeat`` calls ``fn(arg)``."""
+    times, res = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = fn(arg)
+        times.append(time.perf_counter() - t)
+    return times, res
+
+
+def _online_ms(fn, feats, n: int) -> dict:
+    """Latency of ``fn`` on the first ``n`` frames of ``feats``, one frame per call (ms: frames, median, p99)."""
+    lat = []
+    for i in range(min(n, feats.n_frames)):
+        f1 = feats.slice(i, i + 1)
+        t = time.perf_counter()
+        fn(f1)
+        lat.append(1e3 * (time.perf_counter() - t))
+    return {"frames": len(lat), "median_ms": float(np.median(lat)), "p99_ms": float(np.percentile(lat, 99))}
+
 def agreement(train, feats, fast_rec, ref_rec, rel=1e-6):
     exact = ExhaustiveSearch()
     pe = exact.prepare(train, feats.sensors)
@@ -100,23 +120,11 @@ def run_size(train, feats, a) -> dict:
     fast.reconstruct(feats.slice(0, 16))  # compile / warm up
     fast.reconstruct(feats.slice(0, 1))
     n_b = min(a.frames, feats.n_frames)
-    times = []
-    for _ in range(a.repeat):
-        t = time.perf_counter()
-        fast.reconstruct(feats.slice(0, n_b))
-        times.append(time.perf_counter() - t)
+    times, _ = _best_of(fast.reconstruct, feats.slice(0, n_b), a.repeat)
     out["batch"] = {"frames": n_b, "best_s": min(times), "frames_per_s": n_b / min(times),
                     "all_s": times, "threads": search.n_threads}
-    lat = []
-    for i in range(min(a.online, feats.n_frames)):
-        f1 = feats.slice(i, i + 1)
-        t = time.perf_counter()
-        fast.reconstruct(f1)
-        lat.append(time.perf_counter() - t)
-    lat_ms = 1e3 * np.array(lat)
-    out["online"] = {"frames": len(lat), "median_ms": float(np.median(lat_ms)),
-                     "p99_ms": float(np.percentile(lat_ms, 99)),
-                     "frames_per_s_at_median": 1e3 / float(np.median(lat_ms))}
+    out["online"] = _online_ms(fast.reconstruct, feats, a.online)
+    out["online"]["frames_per_s_at_median"] = 1e3 / out["online"]["median_ms"]
     n_r = min(a.ref_frames, feats.n_frames)
     ref = Reconstructor(train, k=33, search=ExhaustiveSearch(), batch_size=64)
     fr = feats.slice(0, n_r)
@@ -141,19 +149,9 @@ def run_approx(train, feats, exact_rec, a) -> dict:
     out = {"n_candidates": a.approx_candidates, "build_s": time.perf_counter() - t,
            "index_and_rerank_bytes": recon._prepared.nbytes, "nlist": recon._prepared.index.nlist,
            "nprobe": recon._prepared.index.nprobe}
-    times = []
-    for _ in range(a.repeat):
-        t = time.perf_counter()
-        rec = recon.reconstruct(feats)
-        times.append(time.perf_counter() - t)
+    times, rec = _best_of(recon.reconstruct, feats, a.repeat)
     out["batch"] = {"frames": feats.n_frames, "frames_per_s": feats.n_frames / min(times), "all_s": times}
-    lat = []
-    for i in range(min(a.online, feats.n_frames)):
-        f1 = feats.slice(i, i + 1)
-        t = time.perf_counter()
-        recon.reconstruct(f1)
-        lat.append(1e3 * (time.perf_counter() - t))
-    out["online"] = {"frames": len(lat), "median_ms": float(np.median(lat)), "p99_ms": float(np.percentile(lat, 99))}
+    out["online"] = _online_ms(recon.reconstruct, feats, a.online)
     out["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
                                                   zip(rec.neighbours, exact_rec.neighbours, strict=True)]))
     return out
@@ -227,20 +225,9 @@ def run_scale(db, base, rows, feats, a) -> dict:
     recon = Reconstructor(store.database, k=33, search=Prebuilt(search, prepared), batch_size=256)
     recon.reconstruct(feats.slice(0, 2))
     n_b = min(a.frames, feats.n_frames)
-    times = []
-    for _ in range(a.repeat):
-        t = time.perf_counter()
-        recon.reconstruct(feats.slice(0, n_b))
-        times.append(time.perf_counter() - t)
+    times, _ = _best_of(recon.reconstruct, feats.slice(0, n_b), a.repeat)
     out["approx"]["batch"] = {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times}
-    lat = []
-    for i in range(min(a.online, feats.n_frames)):
-        f1 = feats.slice(i, i + 1)
-        t = time.perf_counter()
-        recon.reconstruct(f1)
-        lat.append(1e3 * (time.perf_counter() - t))
-    out["approx"]["online"] = {"frames": len(lat), "median_ms": float(np.median(lat)),
-                               "p99_ms": float(np.percentile(lat, 99))}
+    out["approx"]["online"] = _online_ms(recon.reconstruct, feats, a.online)
     ap = recon.reconstruct(sample)
     out["approx"]["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
                                                             zip(ap.neighbours, ex_nb, strict=True)]))
@@ -320,21 +307,10 @@ def run_peer(train, db, rows, feats, a) -> dict:
     for name, fn in (("peer", peer.reconstruct), ("nearest_neighbour", lambda f: nn.reconstruct(f).orientations)):
         fn(feats.slice(0, 16))
         n_b = min(a.frames, feats.n_frames)
-        times = []
-        for _ in range(a.repeat):
-            t = time.perf_counter()
-            q = fn(feats.slice(0, n_b))
-            times.append(time.perf_counter() - t)
-        lat = []
-        for i in range(min(a.online, feats.n_frames)):
-            f1 = feats.slice(i, i + 1)
-            t = time.perf_counter()
-            fn(f1)
-            lat.append(1e3 * (time.perf_counter() - t))
+        times, q = _best_of(fn, feats.slice(0, n_b), a.repeat)
         sc = score_frames(db, rows[:n_b], q, [train.sensor_segment(s) for s in feats.sensors])
         out[name] = {"batch": {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times},
-                     "online": {"frames": len(lat), "median_ms": float(np.median(lat)),
-                                "p99_ms": float(np.percentile(lat, 99))},
+                     "online": _online_ms(fn, feats, a.online),
                      "position_error_cm": 100 * float(sc["position_error"].mean()),
                      "orientation_error_deg": float(np.degrees(sc["orientation_error"].mean()))}
     return out
