@@ -84,7 +84,8 @@ def test_supervisor_catches_hang_crash_memory_and_goes_on(supervised):
     assert LIMITS.timeout_s <= hang["seconds"] < LIMITS.timeout_s + 3 and hang["exception"] == "no answer in 6 s"
     assert crash["exception"] == "worker exit -6"  # SIGABRT
     assert exit_["exception"] == "worker exit 3"
-    assert mem["exception"].startswith("RSS ") and mem["peak_rss_mb"] > 200
+    # the kill is at RSS > 200 MB, the record rounds to 0.1 MB: 200.04 MB is recorded as 200.0
+    assert mem["exception"].startswith("RSS ") and mem["peak_rss_mb"] >= 200
     assert raw["exception"] == "KeyError" and "channels" in raw["message"] and "test_fuzz_campaign" in raw["where"]
     assert refused["names_file"] and "expected 'ok'" in refused["message"]
     assert quirk["quirks"] and "a tolerated quirk" in quirk["quirks"][0]
