@@ -66,6 +66,7 @@ from inertia.reconstruct._fast import HAVE_NUMBA, FastSearch
 from inertia.reconstruct._search import combine
 from inertia.reconstruct.augment import augmented_database, database_bytes
 from inertia.reconstruct.database import ShapeDatabase
+from inertia.reconstruct.evaluate import frame_latency_ms
 
 GAMMA = {"ro": 1.0, "rr": 1.0, "rh": 1.0}
 
@@ -79,16 +80,6 @@ def _best_of(fn, arg, repeat: int):
         times.append(time.perf_counter() - t)
     return times, res
 
-
-def _online_ms(fn, feats, n: int) -> dict:
-    """Latency of ``fn`` on the first ``n`` frames of ``feats``, one frame per call (ms: frames, median, p99)."""
-    lat = []
-    for i in range(min(n, feats.n_frames)):
-        f1 = feats.slice(i, i + 1)
-        t = time.perf_counter()
-        fn(f1)
-        lat.append(1e3 * (time.perf_counter() - t))
-    return {"frames": len(lat), "median_ms": float(np.median(lat)), "p99_ms": float(np.percentile(lat, 99))}
 
 def agreement(train, feats, fast_rec, ref_rec, rel=1e-6):
     exact = ExhaustiveSearch()
@@ -123,8 +114,7 @@ def run_size(train, feats, a) -> dict:
     times, _ = _best_of(fast.reconstruct, feats.slice(0, n_b), a.repeat)
     out["batch"] = {"frames": n_b, "best_s": min(times), "frames_per_s": n_b / min(times),
                     "all_s": times, "threads": search.n_threads}
-    out["online"] = _online_ms(fast.reconstruct, feats, a.online)
-    out["online"]["frames_per_s_at_median"] = 1e3 / out["online"]["median_ms"]
+    out["online"] = frame_latency_ms(fast.reconstruct, feats, a.online)
     n_r = min(a.ref_frames, feats.n_frames)
     ref = Reconstructor(train, k=33, search=ExhaustiveSearch(), batch_size=64)
     fr = feats.slice(0, n_r)
@@ -151,7 +141,7 @@ def run_approx(train, feats, exact_rec, a) -> dict:
            "nprobe": recon._prepared.index.nprobe}
     times, rec = _best_of(recon.reconstruct, feats, a.repeat)
     out["batch"] = {"frames": feats.n_frames, "frames_per_s": feats.n_frames / min(times), "all_s": times}
-    out["online"] = _online_ms(recon.reconstruct, feats, a.online)
+    out["online"] = frame_latency_ms(recon.reconstruct, feats, a.online)
     out["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
                                                   zip(rec.neighbours, exact_rec.neighbours, strict=True)]))
     return out
@@ -227,7 +217,7 @@ def run_scale(db, base, rows, feats, a) -> dict:
     n_b = min(a.frames, feats.n_frames)
     times, _ = _best_of(recon.reconstruct, feats.slice(0, n_b), a.repeat)
     out["approx"]["batch"] = {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times}
-    out["approx"]["online"] = _online_ms(recon.reconstruct, feats, a.online)
+    out["approx"]["online"] = frame_latency_ms(recon.reconstruct, feats, a.online)
     ap = recon.reconstruct(sample)
     out["approx"]["recall_at_33_vs_exact"] = float(np.mean([len(set(x) & set(y)) / 33 for x, y in
                                                             zip(ap.neighbours, ex_nb, strict=True)]))
@@ -310,7 +300,7 @@ def run_peer(train, db, rows, feats, a) -> dict:
         times, q = _best_of(fn, feats.slice(0, n_b), a.repeat)
         sc = score_frames(db, rows[:n_b], q, [train.sensor_segment(s) for s in feats.sensors])
         out[name] = {"batch": {"frames": n_b, "frames_per_s": n_b / min(times), "all_s": times},
-                     "online": _online_ms(fn, feats, a.online),
+                     "online": frame_latency_ms(fn, feats, a.online),
                      "position_error_cm": 100 * float(sc["position_error"].mean()),
                      "orientation_error_deg": float(np.degrees(sc["orientation_error"].mean()))}
     return out

@@ -30,11 +30,25 @@ from inertia.reconstruct.database import ShapeDatabase, build_database
 from inertia.reconstruct.features import Features
 from inertia.reconstruct.results import EvaluationResult
 
-__all__ = ["FeatureSource", "evaluate_motions", "evaluate_rows", "ideal_source", "reconstructed_motion", "score_frames",
-           "summarize"]
+__all__ = ["FeatureSource", "evaluate_motions", "evaluate_rows", "frame_latency_ms", "ideal_source",
+           "reconstructed_motion", "score_frames", "summarize"]
 
 FeatureSource = Callable[[ShapeDatabase, NDArray[np.int64], Sequence[str]], Features]
 """``(database, rows, sensors) -> Features`` of those rows."""
+
+
+def frame_latency_ms(fn: Callable[[Features], Any], feats: Features, n: int) -> dict[str, float]:
+    """Online latency of ``fn`` (a reconstruction), one frame per call over the first ``n`` frames of ``feats``:
+    ``{"frames", "median_ms", "p99_ms", "frames_per_s_at_median"}`` (ms; frames/s)."""
+    lat = []
+    for i in range(min(n, feats.n_frames)):
+        f1 = feats.slice(i, i + 1)
+        t = time.perf_counter()
+        fn(f1)
+        lat.append(1e3 * (time.perf_counter() - t))
+    a = np.array(lat)
+    return {"frames": len(lat), "median_ms": float(np.median(a)), "p99_ms": float(np.percentile(a, 99)),
+            "frames_per_s_at_median": 1e3 / float(np.median(a))}
 
 
 def ideal_source(db: ShapeDatabase, rows: NDArray[np.int64], sensors: Sequence[str]) -> Features:

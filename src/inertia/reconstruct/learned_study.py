@@ -23,7 +23,14 @@ from sklearn.base import clone
 from inertia.reconstruct._runtime import Reconstructor
 from inertia.reconstruct._search import NeighbourSearch
 from inertia.reconstruct.database import ShapeDatabase
-from inertia.reconstruct.evaluate import FeatureSource, _result, evaluate_rows, ideal_source, score_frames
+from inertia.reconstruct.evaluate import (
+    FeatureSource,
+    _result,
+    evaluate_rows,
+    frame_latency_ms,
+    ideal_source,
+    score_frames,
+)
 from inertia.reconstruct.experiments import _mean, family_folds
 from inertia.reconstruct.features import SENSORS, Features
 from inertia.reconstruct.learned import PeerNetwork, train_peer
@@ -64,19 +71,6 @@ def select_network(db: ShapeDatabase, train_rows: np.ndarray, source: FeatureSou
             "train_s": peer.network.train_s_})
     best = min(range(len(scores)), key=lambda i: scores[i]["inner_e_o_deg"])
     return dict(grid[best]), scores
-
-
-def _latency(fn: Callable[[Features], Any], feats: Features, n: int) -> dict[str, float]:
-    """One frame at a time: median and 99th percentile (ms) over the first ``n`` frames."""
-    lat = []
-    for i in range(min(n, feats.n_frames)):
-        f1 = feats.slice(i, i + 1)
-        t = time.perf_counter()
-        fn(f1)
-        lat.append(1e3 * (time.perf_counter() - t))
-    a = np.array(lat)
-    return {"frames": len(lat), "median_ms": float(np.median(a)), "p99_ms": float(np.percentile(a, 99)),
-            "frames_per_s_at_median": 1e3 / float(np.median(a))}
 
 
 def _study(name: str, folds: list[FoldResult], settings: dict[str, Any], elapsed: float) -> StudyResult:
@@ -154,8 +148,8 @@ def peer_study(db: ShapeDatabase, tables: Mapping[str, Features | None], *, quer
             nn_folds.append(FoldResult(fam, files, train.n_rows, nn_res))
             recon = Reconstructor(train, k=k, search=search, batch_size=256)
             recon.reconstruct(feats.slice(0, 4))
-            info["latency"] = {"peer": _latency(peer.reconstruct, feats, latency_frames),
-                               "nearest_neighbour": _latency(recon.reconstruct, feats, latency_frames)}
+            info["latency"] = {"peer": frame_latency_ms(peer.reconstruct, feats, latency_frames),
+                               "nearest_neighbour": frame_latency_ms(recon.reconstruct, feats, latency_frames)}
             extra.append(info)
         elapsed = time.perf_counter() - t_kind
         common = {"query_every": query_every, "rows": db.n_rows, "folds": "leave one task family out",
